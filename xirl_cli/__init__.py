@@ -1,0 +1,1 @@
+"""The `xirl` command line: parse, validate, call xirl_core, print."""
