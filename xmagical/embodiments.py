@@ -104,10 +104,14 @@ class Embodiment:
         out = []
         for ex, ey in self.eye_offsets:
             cx, cy = self.body.local_to_world((ex, ey))
-            out.append(Polygon(to_world(EYE_RADIUS * UNIT_CIRCLE, cx, cy, 0.0),
-                               palette.EYE_WHITE, None))
-            out.append(Polygon(to_world(PUPIL_RADIUS * UNIT_CIRCLE, cx + dx, cy + dy, 0.0),
-                               palette.PUPIL, None))
+            out.append(
+                Polygon(to_world(EYE_RADIUS * UNIT_CIRCLE, cx, cy, 0.0), palette.EYE_WHITE, None)
+            )
+            out.append(
+                Polygon(
+                    to_world(PUPIL_RADIUS * UNIT_CIRCLE, cx + dx, cy + dy, 0.0), palette.PUPIL, None
+                )
+            )
         return out
 
 
@@ -179,8 +183,11 @@ class Gripper(Embodiment):
         self.finger_insets: list[list[np.ndarray]] = []
         self.grip_target = FINGER_OPEN
         for side in (-1.0, 1.0):  # left finger first; side = -1 on the left
-            parts = [_UPPER_ARM, _LEFT_FOREARM] if side < 0 else [_UPPER_ARM * _MIRROR,
-                                                                 _LEFT_FOREARM * _MIRROR]
+            parts = (
+                [_UPPER_ARM, _LEFT_FOREARM]
+                if side < 0
+                else [_UPPER_ARM * _MIRROR, _LEFT_FOREARM * _MIRROR]
+            )
             areas = [_poly_area(p) for p in parts]
             moment = sum(
                 pm.moment_for_poly(FINGER_MASS * a / sum(areas), p.tolist())
@@ -240,10 +247,16 @@ class Gripper(Embodiment):
         ):
             fx, fy = finger.position
             for part, inset in zip(parts, insets, strict=True):
-                out.append(Polygon(to_world(part, fx, fy, finger.angle),
-                                   palette.ROBOT_FILL, palette.ROBOT_OUTLINE))
-                inner.append(Polygon(to_world(inset, fx, fy, finger.angle),
-                                     palette.FINGER_INNER, None))
+                out.append(
+                    Polygon(
+                        to_world(part, fx, fy, finger.angle),
+                        palette.ROBOT_FILL,
+                        palette.ROBOT_OUTLINE,
+                    )
+                )
+                inner.append(
+                    Polygon(to_world(inset, fx, fy, finger.angle), palette.FINGER_INNER, None)
+                )
         x, y = self.body.position
         disc = to_world(self.RADIUS * UNIT_CIRCLE, x, y, 0.0)
         return out + inner + [Polygon(disc, palette.ROBOT_FILL, palette.ROBOT_OUTLINE)]

@@ -5,8 +5,8 @@ from __future__ import annotations
 import gymnasium as gym
 
 from xmagical.embodiments import EMBODIMENTS
-from xmagical.sweep_to_top import OBSERVATIONS, _choice
 from xmagical.render import VIEWS
+from xmagical.sweep_to_top import OBSERVATIONS, _choice
 from xmagical.variants import VARIANTS
 
 NAMESPACE = "xmagical"
@@ -15,14 +15,17 @@ EMBODIMENT_NAMES = ("gripper", "shortstick", "mediumstick", "longstick")
 HORIZONS = {"gripper": 100, "shortstick": 100, "mediumstick": 100, "longstick": 50}
 
 
-def env_name(embodiment: str, observation: str = "state", view: str = "allo",
-             variant: str = "TestLayout") -> str:
+def env_name(
+    embodiment: str, observation: str = "state", view: str = "allo", variant: str = "TestLayout"
+) -> str:
     """The registered ID (with namespace) of one combination; validates every part."""
     emb = _choice("embodiment", embodiment, list(EMBODIMENTS))
     obs = _choice("observation", observation, OBSERVATIONS)
     vw = _choice("view", view, VIEWS)
     var = _choice("variant", variant, list(VARIANTS))
-    return f"{NAMESPACE}/SweepToTop-{emb.capitalize()}-{obs.capitalize()}-{vw.capitalize()}-{var}-v0"
+    return (
+        f"{NAMESPACE}/SweepToTop-{emb.capitalize()}-{obs.capitalize()}-{vw.capitalize()}-{var}-v0"
+    )
 
 
 def all_env_ids() -> list[str]:
@@ -51,8 +54,13 @@ def register_envs() -> None:
                     )
 
 
-def make_env(embodiment: str, observation: str = "state", view: str = "allo",
-             variant: str = "TestLayout", **kwargs) -> gym.Env:
+def make_env(
+    embodiment: str,
+    observation: str = "state",
+    view: str = "allo",
+    variant: str = "TestLayout",
+    **kwargs,
+) -> gym.Env:
     """``gymnasium.make`` of the registered env for these four choices.
 
     Extra keyword arguments go to ``gymnasium.make``: ``resolution``,

@@ -51,13 +51,13 @@ class Debris:
         if shape.circle_radius is not None:
             self.shapes: list[pm.Shape] = [pm.Circle(self.body, shape.circle_radius)]
         else:
-            self.shapes = [pm.Poly(self.body, p.tolist(), radius=shape.bevel)
-                           for p in shape.pieces]
+            self.shapes = [pm.Poly(self.body, p.tolist(), radius=shape.bevel) for p in shape.pieces]
         for s in self.shapes:
             s.friction = DEBRIS_FRICTION
         space.add(self.body, *self.shapes)
-        add_ground_friction(space, self.body, scene.dynamics.debris_pos_force,
-                            scene.dynamics.debris_rot_force)
+        add_ground_friction(
+            space, self.body, scene.dynamics.debris_pos_force, scene.dynamics.debris_rot_force
+        )
         self.outline = shape.outline
         self.fill = palette.DEBRIS_FILL[colour]
         self.edge = palette.DEBRIS_OUTLINE[colour]
@@ -153,8 +153,12 @@ class SweepToTopEnv(gym.Env):
         self.space = make_space()
         self.debris = [
             Debris(self.space, DEBRIS_SHAPES[shape], xy, colour, self.scene)
-            for xy, shape, colour in zip(self.scene.debris_xy, self.scene.debris_shapes,
-                                         self.scene.debris_colours, strict=True)
+            for xy, shape, colour in zip(
+                self.scene.debris_xy,
+                self.scene.debris_shapes,
+                self.scene.debris_colours,
+                strict=True,
+            )
         ]
         # Entity order matches the original: debris first, the robot last.
         self.robot = self._robot_cls(self.space, self.scene.dynamics, ROBOT_START, 0.0)

@@ -66,8 +66,9 @@ class Scene:
 def sample_scene(variant: Variant, rng: np.random.Generator) -> Scene:
     dynamics = Dynamics()
     if variant.dynamics:
-        dynamics = Dynamics(**{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in
-                               DYNAMICS_RANGES.items()})
+        dynamics = Dynamics(
+            **{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in DYNAMICS_RANGES.items()}
+        )
     goal_colour = str(COLOURS[rng.integers(len(COLOURS))]) if variant.colour else "red"
     if variant.layout:
         y = float(rng.uniform(*LAYOUT_Y_RANGE))

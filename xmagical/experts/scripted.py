@@ -14,7 +14,7 @@ class _Straight(Policy):
     def act(self, env) -> np.ndarray:
         a = np.zeros(env.action_dim, np.float32)
         a[0] = 1.0
-        a[: 2] += self.noise * self.rng.standard_normal(2)
+        a[:2] += self.noise * self.rng.standard_normal(2)
         return np.clip(a, -1, 1).astype(np.float32)
 
 
