@@ -22,17 +22,17 @@ PUPIL: RGB = (26, 26, 26)
 
 
 def _hls_scale(rgb: RGB, lightness) -> RGB:
-    h, l, s = colorsys.rgb_to_hls(*(c / 255.0 for c in rgb))
-    return tuple(round(c * 255.0) for c in colorsys.hls_to_rgb(h, lightness(l), s))  # type: ignore[return-value]
+    h, light, s = colorsys.rgb_to_hls(*(c / 255.0 for c in rgb))
+    return tuple(round(c * 255.0) for c in colorsys.hls_to_rgb(h, lightness(light), s))  # type: ignore[return-value]
 
 
 def darken(rgb: RGB) -> RGB:
-    return _hls_scale(rgb, lambda l: 0.9 * l)
+    return _hls_scale(rgb, lambda v: 0.9 * v)
 
 
 def lighten_twice(rgb: RGB) -> RGB:
     # Fitted to the two measured goal fills (red, green): (1 - L) shrinks by 0.513.
-    return _hls_scale(rgb, lambda l: 1.0 - 0.513 * (1.0 - l))
+    return _hls_scale(rgb, lambda v: 1.0 - 0.513 * (1.0 - v))
 
 
 _BASE: dict[str, RGB] = {
