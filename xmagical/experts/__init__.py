@@ -1,5 +1,7 @@
 """Scripted expert controllers, one per embodiment, that read the env's physical state."""
 
-from xmagical.experts.base import POLICIES, Policy, RandomPolicy, make_policy
+from xmagical.experts.base import Policy, RandomPolicy
+from xmagical.experts.noise import DEFAULT_NOISE
+from xmagical.experts.registry import POLICIES, make_policy
 
-__all__ = ["POLICIES", "Policy", "RandomPolicy", "make_policy"]
+__all__ = ["DEFAULT_NOISE", "POLICIES", "Policy", "RandomPolicy", "make_policy"]

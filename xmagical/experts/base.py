@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from xmagical.errors import XMagicalError
-
 
 class Policy:
     """Maps the unwrapped env's current state to an action.
@@ -26,23 +24,3 @@ class RandomPolicy(Policy):
 
     def act(self, env) -> np.ndarray:
         return self.rng.uniform(-1.0, 1.0, env.action_dim).astype(np.float32)
-
-
-def make_policy(name: str, embodiment: str, noise: float = 0.1) -> Policy:
-    """``name``: "scripted" (the embodiment's expert) or "random"."""
-    if name not in POLICIES:
-        raise XMagicalError(f"unknown policy {name!r}; allowed: {', '.join(POLICIES)}")
-    return POLICIES[name](embodiment, noise)
-
-
-def _random(embodiment: str, noise: float) -> Policy:
-    return RandomPolicy()
-
-
-def _scripted(embodiment: str, noise: float) -> Policy:
-    from xmagical.experts.scripted import make_expert
-
-    return make_expert(embodiment, noise)
-
-
-POLICIES = {"scripted": _scripted, "random": _random}
