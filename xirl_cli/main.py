@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import typer
 
+from xirl_cli.commands import collect, visualize
 from xirl_core import __version__
 
 app = typer.Typer(
@@ -28,3 +29,7 @@ def main(
     ),
 ) -> None:
     """Learn rewards from videos of other embodiments (XIRL), on X-MAGICAL."""
+
+
+app.command("collect")(collect.collect)
+app.add_typer(visualize.app, name="visualize")

@@ -1,0 +1,337 @@
+"""``collect``: generate a dataset of demos per embodiment, resumably and in parallel.
+
+Demo ``i`` of an embodiment is the first kept episode among attempts 0, 1, ... of
+that demo, each seeded by ``attempt_seeds(seed, embodiment, i, attempt)``; its split is
+``split_of(seed, i, valid_fraction)``. Each demo is thus a pure function of the
+generator settings, so the files do not depend on the number of workers, on the order
+in which demos finish, or on interruptions: a rerun keeps the complete demos and
+produces the missing ones.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import shutil
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import gymnasium as gym
+
+from xirl_core.config.collect import CollectConfig
+from xirl_core.config.fields import SPLITS
+from xirl_core.data.manifest import (
+    build_manifest,
+    manifest_path,
+    read_manifest,
+    settings_diff,
+    write_manifest,
+)
+from xirl_core.data.rollout import make_collect_env, run_episode
+from xirl_core.data.seeding import attempt_seeds, split_of
+from xirl_core.data.store import FAILED_DIR, DemoInfo, DemoStore, FailedDemo
+from xirl_core.errors import CollectError
+from xmagical.experts import make_policy
+
+# The random baseline is a diagnostic: its episodes are the point, solved or not.
+POLICIES_KEEPING_FAILURES = frozenset({"random"})
+# pymunk and OpenCV hold native state that fork would copy mid-use; spawn starts clean.
+MP_CONTEXT = "spawn"
+LOCK_NAME = ".collect.lock"
+
+
+@dataclass(frozen=True)
+class GeneratorSpec:
+    """Plain arguments of one demo's generation (what workers receive)."""
+
+    root: str
+    fmt: str
+    seed: int
+    valid_fraction: float
+    view: str
+    variant: str
+    image_size: int
+    policy: str
+    noise: float
+    max_steps: int
+    max_attempts: int
+
+    @classmethod
+    def from_config(cls, config: CollectConfig) -> GeneratorSpec:
+        return cls(
+            root=str(config.out),
+            fmt=config.format,
+            seed=config.seed,
+            valid_fraction=config.valid_fraction,
+            view=config.view,
+            variant=config.variant,
+            image_size=config.image_size,
+            policy=config.policy,
+            noise=config.noise,
+            max_steps=config.max_steps,
+            max_attempts=config.max_attempts,
+        )
+
+
+@dataclass(frozen=True)
+class DemoEvent:
+    """One demo settled: ``kept`` (written, or found complete) or ``failed`` (given up)."""
+
+    embodiment: str
+    index: int
+    split: str
+    status: Literal["kept", "failed"]
+    attempts: int
+    length: int | None  # T in steps; None for a failed demo
+    solved: bool
+    from_disk: bool  # True when a previous run had already settled it
+
+
+@dataclass(frozen=True)
+class CollectSummary:
+    """What ``collect_dataset`` did, plus the manifest it wrote."""
+
+    root: Path
+    manifest: dict[str, Any]
+    generated: int  # demos settled by this run (kept or failed)
+    resumed: int  # demos a previous run had settled
+    stale_removed: int  # temporary entries of a crashed run that were deleted
+
+    def stats(self, embodiment: str, split: str = "total") -> dict[str, Any]:
+        """Counts and length statistics of one embodiment (``split``: train, valid, total)."""
+        return self.manifest["embodiments"][embodiment][split]
+
+
+class DemoGenerator:
+    """Runs the attempts of single demos and writes them; keeps one env per embodiment."""
+
+    def __init__(self, spec: GeneratorSpec) -> None:
+        self.spec = spec
+        self.store = DemoStore(Path(spec.root), spec.fmt)
+        self._envs: dict[str, gym.Env] = {}
+
+    def _env(self, embodiment: str) -> gym.Env:
+        env = self._envs.get(embodiment)
+        if env is None:
+            s = self.spec
+            env = make_collect_env(embodiment, s.view, s.variant, s.max_steps, s.image_size)
+            self._envs[embodiment] = env
+        return env
+
+    def generate(self, embodiment: str, index: int) -> DemoEvent:
+        """Try up to ``max_attempts`` episodes; write the first kept one, else a failure."""
+        s = self.spec
+        split = split_of(s.seed, index, s.valid_fraction)
+        env = self._env(embodiment)
+        keep_any = s.policy in POLICIES_KEEPING_FAILURES
+        for attempt in range(s.max_attempts):
+            seeds = attempt_seeds(s.seed, embodiment, index, attempt)
+            policy = make_policy(s.policy, embodiment, s.noise)
+            episode = run_episode(
+                env,
+                policy,
+                env_seed=seeds.env_seed,
+                policy_rng=seeds.policy_rng(),
+                view=s.view,
+                image_size=s.image_size,
+            )
+            if episode.solved or keep_any:
+                info = DemoInfo(
+                    embodiment=embodiment,
+                    index=index,
+                    split=split,
+                    attempts=attempt + 1,
+                    length=episode.length,
+                    solved=episode.solved,
+                )
+                self.store.write_demo(info, episode)
+                return _kept_event(info, from_disk=False)
+        failed = FailedDemo(embodiment, index, split, s.max_attempts)
+        self.store.write_failed(failed)
+        return _failed_event(failed, from_disk=False)
+
+    def close(self) -> None:
+        for env in self._envs.values():
+            env.close()
+        self._envs.clear()
+
+
+def _kept_event(info: DemoInfo, from_disk: bool) -> DemoEvent:
+    return DemoEvent(
+        embodiment=info.embodiment,
+        index=info.index,
+        split=info.split,
+        status="kept",
+        attempts=info.attempts,
+        length=info.length,
+        solved=info.solved,
+        from_disk=from_disk,
+    )
+
+
+def _failed_event(failed: FailedDemo, from_disk: bool) -> DemoEvent:
+    return DemoEvent(
+        embodiment=failed.embodiment,
+        index=failed.index,
+        split=failed.split,
+        status="failed",
+        attempts=failed.attempts,
+        length=None,
+        solved=False,
+        from_disk=from_disk,
+    )
+
+
+# -- worker processes ------------------------------------------------------------------
+_WORKER: DemoGenerator | None = None
+
+
+def _init_worker(spec: GeneratorSpec) -> None:
+    global _WORKER
+    import cv2
+
+    cv2.setNumThreads(1)  # one process per core already; more threads only contend
+    _WORKER = DemoGenerator(spec)
+
+
+def _run_in_worker(embodiment: str, index: int) -> DemoEvent:
+    if _WORKER is None:  # pragma: no cover - the initializer always runs first
+        raise RuntimeError("worker not initialised")
+    return _WORKER.generate(embodiment, index)
+
+
+# -- the folder ------------------------------------------------------------------------
+@contextlib.contextmanager
+def _folder_lock(root: Path) -> Iterator[None]:
+    """Exclusive lock on the dataset folder, released by the OS if the process dies."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows: no lock, one run at a time please
+        yield
+        return
+    with open(root / LOCK_NAME, "a") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            raise CollectError(f"another collect is writing to {root}") from exc
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _make_writable_folder(root: Path) -> None:
+    if root.exists() and not root.is_dir():
+        raise CollectError(f"output path {root} exists and is not a folder")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        probe = root / f"{LOCK_NAME}.probe"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise CollectError(f"cannot write to {root}: {exc.strerror or exc}") from exc
+
+
+def _wipe_dataset(root: Path) -> None:
+    """Delete what a collect run writes (only that: other files in the folder stay)."""
+    for name in (*SPLITS, FAILED_DIR):
+        if (root / name).is_dir():
+            shutil.rmtree(root / name)
+    manifest_path(root).unlink(missing_ok=True)
+
+
+def _check_or_wipe(root: Path, settings: dict[str, Any], overwrite: bool) -> None:
+    if overwrite:
+        _wipe_dataset(root)
+        return
+    old = read_manifest(root)
+    if old is None:
+        if any((root / s).is_dir() and any((root / s).iterdir()) for s in SPLITS):
+            raise CollectError(
+                f"{root} holds demos but no dataset.json (not made by xirl collect); "
+                "choose another folder or set overwrite (--overwrite) to replace them"
+            )
+        return
+    diff = settings_diff(old["settings"], settings)
+    if diff:
+        raise CollectError(
+            f"dataset {root} was collected with other settings ({'; '.join(diff)}); "
+            "choose another folder or set overwrite (--overwrite) to replace it"
+        )
+
+
+# -- the command -----------------------------------------------------------------------
+def collect_dataset(
+    config: CollectConfig, on_event: Callable[[DemoEvent], None] | None = None
+) -> CollectSummary:
+    """Collect ``config.num_demos`` demos per embodiment into ``config.out``.
+
+    Complete demos already in the folder are kept (and reported with
+    ``from_disk=True``), stale temporary entries are removed, the missing demos are
+    generated on ``config.workers`` processes, and ``dataset.json`` is rewritten from
+    what is on disk. ``on_event`` is called in the calling process once per demo.
+    """
+    root = Path(config.out)
+    settings = config.generator_settings()
+    _make_writable_folder(root)
+    with _folder_lock(root):
+        _check_or_wipe(root, settings, config.overwrite)
+        spec = GeneratorSpec.from_config(config)
+        store = DemoStore(root, spec.fmt)
+        stale = store.remove_stale_temps()
+        demos, failed = store.scan()
+        # Written first, so that a crash leaves a folder that a rerun recognises as its own.
+        write_manifest(root, build_manifest(settings, demos, failed, config.embodiments))
+
+        emit = on_event or (lambda event: None)
+        todo: list[tuple[str, int]] = []
+        resumed = 0
+        for emb in config.embodiments:
+            for i in range(config.num_demos):
+                split = split_of(spec.seed, i, spec.valid_fraction)
+                if store.is_complete(split, emb, i):
+                    emit(_kept_event(store.read_info(split, emb, i), from_disk=True))
+                    resumed += 1
+                elif store.is_failed(emb, i):
+                    emit(_failed_event(store.read_failed(emb, i), from_disk=True))
+                    resumed += 1
+                else:
+                    todo.append((emb, i))
+
+        if config.workers == 1 or len(todo) <= 1:
+            generator = DemoGenerator(spec)
+            try:
+                for emb, i in todo:
+                    emit(generator.generate(emb, i))
+            finally:
+                generator.close()
+        else:
+            _run_pool(spec, todo, min(config.workers, len(todo)), emit)
+
+        demos, failed = store.scan()
+        manifest = build_manifest(settings, demos, failed, config.embodiments)
+        write_manifest(root, manifest)
+    return CollectSummary(root, manifest, len(todo), resumed, stale)
+
+
+def _run_pool(
+    spec: GeneratorSpec,
+    todo: list[tuple[str, int]],
+    workers: int,
+    emit: Callable[[DemoEvent], None],
+) -> None:
+    context = multiprocessing.get_context(MP_CONTEXT)
+    with ProcessPoolExecutor(workers, context, _init_worker, (spec,)) as pool:
+        pending: set[Future[DemoEvent]] = {pool.submit(_run_in_worker, e, i) for e, i in todo}
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    emit(future.result())  # re-raises a worker's exception here
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            raise

@@ -1,0 +1,56 @@
+"""Crash-safe file writes: write to a temporary name in the same folder, then rename.
+
+``os.replace`` within one folder is atomic on POSIX and Windows, so a reader (or a
+resumed run) sees either the old file or the complete new one, never half of it.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import secrets
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TEMP_PREFIX = ".tmp-"
+
+
+def temp_sibling(path: Path, suffix: str = "") -> Path:
+    """A fresh hidden name next to ``path``; ``suffix`` keeps an extension tools rely on."""
+    token = f"{os.getpid()}-{secrets.token_hex(4)}"
+    return path.with_name(f"{TEMP_PREFIX}{path.name}-{token}{suffix}")
+
+
+def is_temp_name(name: str) -> bool:
+    """Whether a file or folder name is one of ``temp_sibling``'s (stale after a crash)."""
+    return name.startswith(TEMP_PREFIX)
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that ``path`` is never seen half written."""
+    path = Path(path)
+    tmp = temp_sibling(path)
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def atomic_write_json(path: Path, obj: Any) -> None:
+    """JSON with sorted keys and a final newline, so equal objects give equal bytes."""
+    text = json.dumps(obj, indent=2, sort_keys=True) + "\n"
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def npy_bytes(array: np.ndarray) -> bytes:
+    """The ``.npy`` encoding of ``array`` (no pickle: object arrays are refused)."""
+    buf = io.BytesIO()
+    np.save(buf, np.asarray(array), allow_pickle=False)
+    return buf.getvalue()

@@ -1,0 +1,1 @@
+"""Plots of datasets, embeddings and training runs (matplotlib, Agg backend: no display)."""
