@@ -72,14 +72,40 @@ def test_bad_input_is_one_error_line(tmp_path, args, needles):
         assert needle.replace("{file}", str(file)) in result.stderr
 
 
-def test_console_script_prints_no_traceback(tmp_path):
-    code = "from xirl_cli.main import app; app()"
-    proc = subprocess.run(
-        [sys.executable, "-c", code, "collect", "--embodiments", "wheel", "--out", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        timeout=60,
+def xirl(*args: str) -> subprocess.CompletedProcess:
+    """The console script's entry point, as `xirl ARGS` runs it."""
+    code = "from xirl_cli.main import run; run()"
+    return subprocess.run(
+        [sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=60
     )
+
+
+def test_console_script_prints_no_traceback(tmp_path):
+    proc = xirl("collect", "--embodiments", "wheel", "--out", str(tmp_path))
     assert proc.returncode == 1
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert "unknown embodiment 'wheel'" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["collect", "--num-demos", "abc"], "Invalid value for '--num-demos'"),
+        (["collect", "--bogus"], "No such option: --bogus"),
+        (["nosuch"], "No such command 'nosuch'"),
+    ],
+)
+def test_command_line_mistakes_are_one_line(args, needle):
+    proc = xirl(*args)
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("error: ") and proc.stderr.count("\n") == 1, proc.stderr
+    assert needle in proc.stderr
+
+
+def test_help_lists_subcommands_and_version_prints():
+    help_text = xirl("--help").stdout
+    assert "collect" in help_text and "visualize" in help_text
+    bare = xirl()
+    assert bare.returncode == 0 and "collect" in bare.stdout
+    version = xirl("--version")
+    assert version.returncode == 0 and version.stdout.startswith("xirl ")

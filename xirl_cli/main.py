@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import typer
 
 from xirl_cli.commands import collect, visualize
@@ -33,3 +35,25 @@ def main(
 
 app.command("collect")(collect.collect)
 app.add_typer(visualize.app, name="visualize")
+
+
+def run() -> None:
+    """Console-script entry: command-line mistakes become one ``error:`` line, exit 2.
+
+    typer's default draws a usage box; a flag typed wrong should read like every other
+    bad input here (one line naming the problem).
+    """
+    try:
+        code = app(standalone_mode=False)
+    except typer.TyperException as exc:  # usage errors: bad value, unknown option...
+        ctx = getattr(exc, "ctx", None)
+        if type(exc).__name__ == "NoArgsIsHelpError":  # typer has printed the help
+            code = 0
+        else:
+            hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            typer.echo(f"error: {' '.join(exc.format_message().split())}{hint}", err=True)
+            code = exc.exit_code
+    except typer.Abort:
+        typer.echo("interrupted", err=True)
+        code = 130
+    sys.exit(code if isinstance(code, int) else 0)
