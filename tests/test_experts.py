@@ -119,3 +119,18 @@ def test_bad_noise_and_policy_names_are_refused():
         make_policy("oracle", "gripper")
     with pytest.raises(xmagical.XMagicalError, match="no expert for embodiment 'tripod'"):
         make_policy("scripted", "tripod")
+
+
+@pytest.mark.parametrize("embodiment", xmagical.EMBODIMENT_NAMES)
+def test_expert_keeps_acting_after_the_task_is_solved(embodiment):
+    env = xmagical.make_env(embodiment, max_episode_steps=HORIZON)
+    policy = make_policy("scripted", embodiment, 0.0)
+    env.reset(seed=0)
+    policy.reset(env.unwrapped, np.random.default_rng(0))
+    solved_for = 0
+    for _ in range(HORIZON):
+        _, reward, _, truncated, _ = env.step(policy.act(env.unwrapped))
+        solved_for += reward == 1.0
+        if solved_for == 5 or truncated:
+            break
+    assert solved_for == 5

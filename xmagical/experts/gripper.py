@@ -81,6 +81,8 @@ class GripperExpert(Policy):
         self.noise.maybe_detour((-0.6, 0.6), (-0.6, -0.2))
 
     def _act(self, scene: SceneView) -> tuple[float, float, float]:
+        if not scene.not_in_goal():
+            return 0.0, 0.0, OPEN  # solved: let go and stand still
         if self.phase == "plan" or (
             self.target is not None and scene.in_goal[self.target] and self.phase != "release"
         ):

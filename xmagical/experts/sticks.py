@@ -111,6 +111,8 @@ class StickExpert(Policy):
         return self.noise.perturb(np.array([a0, a1], dtype=np.float32))
 
     def _act(self, scene: SceneView) -> tuple[float, float]:
+        if not scene.not_in_goal():
+            return 0.0, 0.0  # solved: stand still
         if self.phase != "plan" and all(scene.in_goal[i] for i in self.group):
             self.phase = "plan"
         if self.phase == "plan":

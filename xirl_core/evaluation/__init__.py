@@ -1,0 +1,1 @@
+"""Checks of an encoder's reward before any RL is spent on it."""
