@@ -15,3 +15,15 @@ class DatasetError(XirlError):
 
 class CollectError(XirlError):
     """``collect`` refused to run: unwritable folder, settings that differ, a held lock."""
+
+
+class FramesError(XirlError):
+    """Frames handed to the encoder are not uint8 RGB of shape (N, H, W, 3)."""
+
+
+class RunError(XirlError):
+    """A run folder is missing a file, holds a different config, or cannot be resumed."""
+
+
+class RewardError(RunError):
+    """A run has no usable reward: no ``reward.json``, or a checkpoint that changed since."""

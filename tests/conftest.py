@@ -1,0 +1,58 @@
+"""Shared fixtures: a tiny hand-made video dataset in the collect layout.
+
+Each video shows a square moving from the left edge to the right one (its colour
+depends on the embodiment), so frame order is learnable and the first and last frames
+differ; lengths vary so the samplers meet short videos. Written with the dataset
+codec, as ``xirl collect`` writes PNG demos, with ``rewards.npy`` and ``states.npy``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from xirl_core.data import frames as codec
+
+COLOURS = {"longstick": (220, 40, 40), "gripper": (40, 200, 60), "shortstick": (40, 60, 220)}
+
+
+def moving_square(num_frames: int, size: int, colour: tuple[int, int, int]) -> np.ndarray:
+    frames = np.full((num_frames, size, size, 3), 30, dtype=np.uint8)
+    side = max(2, size // 4)
+    for t in range(num_frames):
+        x = round(t * (size - side) / max(num_frames - 1, 1))
+        frames[t, size // 2 - side // 2 : size // 2 + side // 2, x : x + side] = colour
+    return frames
+
+
+def write_video(folder: Path, frames: np.ndarray) -> None:
+    folder.mkdir(parents=True)
+    for t, frame in enumerate(frames):
+        codec.write_png(folder / f"{t}.png", frame)
+    steps = len(frames) - 1
+    np.save(folder / "rewards.npy", np.linspace(0, 1, steps, dtype=np.float32))
+    np.save(folder / "states.npy", np.arange(len(frames) * 4, dtype=np.float32).reshape(-1, 4))
+
+
+def make_dataset(
+    root: Path,
+    embodiments: tuple[str, ...] = ("longstick", "gripper"),
+    train: int = 4,
+    valid: int = 2,
+    size: int = 24,
+    lengths: tuple[int, ...] = (9, 12, 14, 11, 10, 13),
+) -> Path:
+    for e in embodiments:
+        for i in range(train + valid):
+            split = "train" if i < train else "valid"
+            n = lengths[i % len(lengths)]
+            write_video(root / split / e / str(i), moving_square(n, size, COLOURS[e]))
+    return root
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory) -> Path:
+    """Two embodiments, 4 train + 2 valid videos each, 9-14 frames of 24 px."""
+    return make_dataset(tmp_path_factory.mktemp("tiny") / "data")

@@ -1,0 +1,223 @@
+"""pretrain: config round trip, the run folder, learning on a fixed batch, resuming,
+refusals, and the untrained control."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from xirl_core.algos import ALGORITHMS
+from xirl_core.config.pretrain import PretrainConfig
+from xirl_core.data.frame_cache import FrameCache
+from xirl_core.data.samplers import make_frame_sampler
+from xirl_core.errors import RunError
+from xirl_core.train import pretrain, training_embodiments, write_untrained_run
+from xirl_core.train import run_folder as rf
+from xirl_core.train.batches import BatchSource, fixed_batches
+from xirl_core.train.factory import build_algorithm, build_augment, build_encoder
+
+CPU = torch.device("cpu")
+
+
+def tiny_config(root, **train) -> PretrainConfig:
+    return PretrainConfig.model_validate(
+        {
+            "data": {
+                "root": str(root),
+                "image_size": 16,
+                "frames_per_video": 6,
+                "videos_per_batch": 3,
+                "load_workers": 1,
+            },
+            "model": {"width": 4, "depth": 2, "embedding_dim": 8},
+            "optim": {"lr": 1e-3},
+            "loss": {"temperature": 0.1},
+            "train": {
+                "max_iters": 6,
+                "log_every": 2,
+                "eval_every": 3,
+                "checkpoint_every": 3,
+                "eval_batches": 1,
+                "device": "cpu",
+                "num_threads": 1,
+                **train,
+            },
+        }
+    )
+
+
+def test_config_yaml_round_trip_and_aliases(tmp_path):
+    config = tiny_config(tmp_path)
+    assert PretrainConfig.from_yaml(config.to_yaml()) == config
+    assert PretrainConfig(algo="xirl").algo == "tcc" and set(ALGORITHMS) >= {"tcc", "xirl"}
+    for name, field in PretrainConfig.model_fields.items():
+        assert field.description, name
+        sub = field.annotation
+        for sub_name, sub_field in getattr(sub, "model_fields", {}).items():
+            assert sub_field.description, f"{name}.{sub_name}"
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"algo": "simclr"}, "unknown algorithm 'simclr'; known: tcc, xirl"),
+        ({"model": {"encoder": "resnet"}}, "unknown encoder 'resnet'; known: small_cnn"),
+        ({"loss": {"loss_type": "mse"}}, "unknown TCC loss type 'mse'"),
+        ({"data": {"embodiments": "gripper", "holdout": "gripper"}}, "cannot be trained on"),
+        ({"data": {"holdout": "arm"}}, "unknown embodiment 'arm'"),
+        ({"train": {"lr": 1}}, "Extra inputs are not permitted"),
+    ],
+)
+def test_bad_config_is_refused_by_name(data, message):
+    with pytest.raises(ValueError, match=message):
+        PretrainConfig.model_validate(data)
+
+
+def test_holdout_leaves_one_embodiment_out(tiny_dataset):
+    config = tiny_config(tiny_dataset)
+    assert training_embodiments(config) == ["gripper", "longstick"]
+    held = config.model_copy(update={"data": config.data.model_copy(update={"holdout": "gripper"})})
+    assert training_embodiments(held) == ["longstick"]
+
+
+@pytest.fixture
+def one_thread():
+    """A tiny model runs fastest on one thread (and is not stalled by a busy core)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def test_training_lowers_the_loss_on_a_fixed_batch(tiny_dataset, one_thread):
+    config = tiny_config(tiny_dataset)
+    algo = build_algorithm(config)
+    cache = FrameCache.load(tiny_dataset, "train", None, 16)
+    (batch,) = fixed_batches(cache, make_frame_sampler(algo.frame_sampler), 4, 8, 1, 0, CPU)
+    torch.manual_seed(0)
+    encoder = build_encoder(config.model.model_copy(update={"width": 8}))
+    opt = torch.optim.Adam(encoder.parameters(), lr=1e-2)  # measured: 0.085 -> 0.019
+    losses = []
+    for _ in range(20):
+        loss = algo.compute_loss(encoder, batch)["loss"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert losses[-1] < 0.5 * losses[0]
+
+
+def test_batches_mix_videos_and_replay_from_their_state(tiny_dataset):
+    cache = FrameCache.load(tiny_dataset, "train", None, 16)
+    config = tiny_config(tiny_dataset)
+    source = BatchSource(
+        cache, make_frame_sampler("uniform"), 3, 6, build_augment(config.augment), 7
+    )
+    state = source.state_dict()
+    first = source.next(CPU)
+    assert first.frames.shape[:2] == first.frame_idxs.shape and first.frames.shape[2:] == (
+        3,
+        16,
+        16,
+    )
+    assert first.frame_idxs.shape[1] == min(6, int(first.num_frames.min()))
+    source.load_state_dict(state)
+    assert torch.equal(source.next(CPU).frames, first.frames)
+
+
+def test_run_folder_contents(tiny_dataset, tmp_path):
+    logged = []
+    run = pretrain(tiny_config(tiny_dataset), tmp_path / "run", on_log=logged.append)
+    assert PretrainConfig.load_yaml(run / "config.yaml") == tiny_config(tiny_dataset)
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["algo"] == "tcc" and meta["status"] == "finished" and meta["iterations"] == 6
+    assert meta["embodiments"] == ["gripper", "longstick"] and meta["holdout"] is None
+    assert meta["image_size"] == 16 and meta["device"] == "cpu" and meta["wall_clock_s"] > 0
+    assert meta["train_videos"] == {"gripper": 4, "longstick": 4} and "torch" in meta["versions"]
+    records = rf.read_metrics(run)
+    assert records == logged
+    assert [r["iter"] for r in records if "train/loss" in r] == [2, 4, 6]
+    assert [r["iter"] for r in records if "valid/loss" in r] == [0, 3, 6]
+    state = torch.load(run / "checkpoints" / "latest.pt", weights_only=True)
+    assert state["iteration"] == 6 and {"model", "optimizer", "rng"} <= set(state)
+
+
+def test_a_resumed_run_ends_where_an_uninterrupted_one_does(tiny_dataset, tmp_path):
+    whole = pretrain(tiny_config(tiny_dataset, max_iters=8), tmp_path / "whole")
+    part = pretrain(tiny_config(tiny_dataset, max_iters=3), tmp_path / "part")
+    assert rf.load_checkpoint(part)["iteration"] == 3
+    pretrain(tiny_config(tiny_dataset, max_iters=8), part)
+    a, b = rf.load_checkpoint(whole), rf.load_checkpoint(part)
+    assert b["iteration"] == 8
+    for key, value in a["model"].items():
+        assert torch.equal(value, b["model"][key]), key
+    iters = [r["iter"] for r in rf.read_metrics(part) if "train/loss" in r]
+    assert iters == sorted(set(iters)) and iters[-1] == 8
+    assert json.loads((part / "metadata.json").read_text())["iterations"] == 8
+
+
+def test_resume_drops_metrics_logged_after_the_checkpoint(tiny_dataset, tmp_path):
+    run = pretrain(tiny_config(tiny_dataset, max_iters=3), tmp_path / "run")
+    with open(run / rf.METRICS_FILE, "a") as f:  # as if killed after logging iteration 4
+        f.write(json.dumps({"iter": 4, "train/loss": 9.0}) + "\n" + '{"iter": 5, "tr')
+    pretrain(tiny_config(tiny_dataset, max_iters=4), run)
+    records = [r for r in rf.read_metrics(run) if "train/loss" in r]
+    assert [r["iter"] for r in records] == [2, 3, 4] and records[-1]["train/loss"] != 9.0
+
+
+def test_finished_run_called_again_changes_nothing(tiny_dataset, tmp_path):
+    run = pretrain(tiny_config(tiny_dataset, max_iters=2), tmp_path / "run")
+    before = (run / rf.CHECKPOINT_FILE).read_bytes()
+    pretrain(tiny_config(tiny_dataset, max_iters=2), run)
+    assert (run / rf.CHECKPOINT_FILE).read_bytes() == before
+    with pytest.raises(RunError, match="past max_iters 1"):
+        pretrain(tiny_config(tiny_dataset, max_iters=1), run)
+
+
+def test_other_settings_or_a_foreign_folder_are_refused(tiny_dataset, tmp_path):
+    run = pretrain(tiny_config(tiny_dataset, max_iters=1), tmp_path / "run")
+    other = tiny_config(tiny_dataset, max_iters=1, seed=5)
+    with pytest.raises(RunError, match=r"other settings \(train.seed: 1 -> 5\)"):
+        pretrain(other, run)
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "notes.txt").write_text("mine")
+    with pytest.raises(RunError, match="is not empty and holds no config.yaml"):
+        pretrain(other, tmp_path / "junk")
+
+
+def test_untrained_control_has_the_seeded_initial_weights(tiny_dataset, tmp_path):
+    config = tiny_config(tiny_dataset)
+    run = write_untrained_run(config, tmp_path / "control")
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["untrained"] and meta["iterations"] == 0
+    assert PretrainConfig.load_yaml(run / "config.yaml").train.max_iters == 0
+    torch.manual_seed(config.train.seed)
+    fresh = build_encoder(config.model).state_dict()
+    saved = rf.load_checkpoint(run)["model"]
+    assert all(torch.equal(fresh[k], saved[k]) for k in fresh)
+    assert [r["iter"] for r in rf.read_metrics(run)] == [0]
+    embedder = rf.load_embedder(run)
+    out = embedder.embed(np.zeros((2, 24, 24, 3), np.uint8))
+    assert out.shape == (2, 8)
+
+
+def test_holdout_run_trains_on_the_others_only(tiny_dataset, tmp_path):
+    config = tiny_config(tiny_dataset, max_iters=1)
+    config = config.model_copy(
+        update={"data": config.data.model_copy(update={"holdout": "longstick"})}
+    )
+    run = pretrain(PretrainConfig.model_validate(config.to_dict()), tmp_path / "run")
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["embodiments"] == ["gripper"] and meta["holdout"] == "longstick"
+    assert meta["train_videos"] == {"gripper": 4}
+
+
+def test_a_diverging_loss_stops_the_run_with_a_hint(tiny_dataset, tmp_path, monkeypatch):
+    from xirl_core.algos.tcc import TCC
+
+    monkeypatch.setattr(TCC, "_loss", lambda self, embs, batch: embs.sum() * float("nan"))
+    with pytest.raises(RunError, match="loss became nan at iteration 1 .* lower optim.lr"):
+        pretrain(tiny_config(tiny_dataset), tmp_path / "run")

@@ -1,0 +1,322 @@
+"""``pretrain``: train an encoder with a representation algorithm, resumably.
+
+One shared loop for every algorithm (``xirl_core.algos``): draw a batch (videos mixed
+across the training embodiments, the algorithm's frame sampler, per-video
+augmentation), ``algorithm.compute_loss`` with the encoder in training mode, an Adam
+step. The run folder (``xirl_core.train.run_folder``) gets the resolved config, the
+metadata, a metrics record every ``log_every`` iterations (``train/loss``, the mean
+since the last record) and every ``eval_every`` (``valid/loss`` on fixed un-augmented
+valid batches, encoder in eval mode), and a checkpoint every ``checkpoint_every`` and
+at the end.
+
+Calling ``pretrain`` again on the same folder resumes from its checkpoint, with the
+model, the optimiser and every random generator restored, so the result is the one an
+uninterrupted run gives; metrics logged after that checkpoint are dropped and redone.
+A folder holding a run with other settings is refused (``max_iters``, the device and
+the logging cadence may change; ``RESUMABLE_FIELDS``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import time
+from collections.abc import Callable
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from xirl_core import __version__
+from xirl_core.algos.base import Algorithm, VideoBatch
+from xirl_core.config.pretrain import PretrainConfig
+from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
+from xirl_core.data.frame_cache import FrameCache
+from xirl_core.data.manifest import read_manifest, settings_diff
+from xirl_core.data.samplers import make_frame_sampler
+from xirl_core.errors import DatasetError, RunError
+from xirl_core.train import run_folder as rf
+from xirl_core.train.batches import BatchSource, fixed_batches
+from xirl_core.train.factory import (
+    build_algorithm,
+    build_augment,
+    build_encoder,
+    build_optimizer,
+    resolve_device,
+)
+
+LogCallback = Callable[[dict[str, Any]], None]
+
+
+def pretrain(config: PretrainConfig, out_dir: Path, on_log: LogCallback | None = None) -> Path:
+    """Train (or resume) the run in ``out_dir``; returns ``out_dir``.
+
+    ``on_log`` receives every metrics record as it is written.
+    """
+    run = Path(out_dir)
+    _claim_folder(run, config)
+    threads = config.train.num_threads or len(os.sched_getaffinity(0))
+    previous_threads = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        _Trainer(config, run, on_log).run()
+    finally:
+        torch.set_num_threads(previous_threads)
+    return run
+
+
+def write_untrained_run(config: PretrainConfig, out_dir: Path) -> Path:
+    """A run folder of the same encoder, initialised with the same seed, never trained
+    (``max_iters`` 0): the control that shows what training adds."""
+    untrained = config.model_copy(
+        update={"train": config.train.model_copy(update={"max_iters": 0})}
+    )
+    return pretrain(PretrainConfig.model_validate(untrained.to_dict()), out_dir)
+
+
+def training_embodiments(config: PretrainConfig) -> list[str]:
+    """``data.embodiments``, or every embodiment of the train split but the holdout."""
+    data = config.data
+    if data.embodiments:
+        return list(data.embodiments)
+    present = list_embodiments(data.root, "train")
+    chosen = [e for e in present if e != data.holdout]
+    if not chosen:
+        raise DatasetError(
+            f"no embodiment to train on in {data.root / 'train'} "
+            f"(has: {', '.join(present) or 'none'}; holdout: {data.holdout})"
+        )
+    return chosen
+
+
+# -- internals -------------------------------------------------------------------------
+def _claim_folder(run: Path, config: PretrainConfig) -> None:
+    """Refuse a folder holding another run; write (or update) config.yaml."""
+    path = run / rf.CONFIG_FILE
+    if path.is_file():
+        old = PretrainConfig.load_yaml(path)
+        diff = settings_diff(old.fingerprint(), config.fingerprint())
+        if diff:
+            raise RunError(
+                f"{run} holds a run with other settings ({'; '.join(diff)}); "
+                "use another folder, or the same settings to resume it"
+            )
+    elif run.is_dir() and any(run.iterdir()):
+        raise RunError(f"{run} is not empty and holds no {rf.CONFIG_FILE}; use another folder")
+    run.mkdir(parents=True, exist_ok=True)
+    config.save_yaml(path)
+
+
+class _Trainer:
+    def __init__(self, config: PretrainConfig, run: Path, on_log: LogCallback | None) -> None:
+        self.config = config
+        self.run_dir = run
+        self.on_log = on_log
+        self.device = resolve_device(config.train.device)
+        self.embodiments = training_embodiments(config)
+        self.algo: Algorithm = build_algorithm(config)
+        self.sampler = make_frame_sampler(self.algo.frame_sampler)
+        with torch.random.fork_rng(devices=[]):  # the caller's global RNG stays untouched
+            torch.manual_seed(config.train.seed)
+            self.encoder = build_encoder(config.model).to(self.device)
+        self.optimizer = build_optimizer(self.encoder.parameters(), config.optim)
+        self.source: BatchSource | None = None
+        self.valid: list[VideoBatch] = []
+        self.iteration = 0
+        self.elapsed = 0.0
+        try:  # a resumed run keeps the time it was first started
+            self.started_at = rf.load_metadata(run)["started_at"]
+        except (RunError, KeyError):
+            self.started_at = _now()
+
+    def run(self) -> None:
+        cfg = self.config
+        resumed = rf.checkpoint_path(self.run_dir).is_file()
+        state = rf.load_checkpoint(self.run_dir, self.device) if resumed else None
+        if state is not None:
+            self._restore(state)
+        if self.iteration > cfg.train.max_iters:
+            raise RunError(
+                f"{self.run_dir} is at iteration {self.iteration}, past max_iters "
+                f"{cfg.train.max_iters}; raise max_iters or use another folder"
+            )
+        rf.truncate_metrics(self.run_dir, self.iteration)
+        data = cfg.data
+        start = self.iteration
+        if start < cfg.train.max_iters:
+            train = FrameCache.load(
+                data.root,
+                "train",
+                self.embodiments,
+                data.image_size,
+                data.cache_dir,
+                workers=data.load_workers,
+            )
+            self.source = BatchSource(
+                train,
+                self.sampler,
+                data.videos_per_batch,
+                data.frames_per_video,
+                build_augment(cfg.augment),
+                cfg.train.seed,
+            )
+            if state is not None and "batches" in state["rng"]:
+                self.source.load_state_dict(state["rng"]["batches"])
+        self.valid = self._valid_batches()
+        self._write_metadata("running")
+        if self.iteration == 0 and self.valid:
+            self._log({"iter": 0, "valid/loss": self._evaluate()})
+        if self.source is not None:
+            self._loop(self.source)
+        if self.iteration > start or state is None:  # an unchanged checkpoint keeps its bytes
+            self._save()
+        self._write_metadata("finished")
+
+    def _loop(self, source: BatchSource) -> None:
+        train = self.config.train
+        losses: list[float] = []
+        frames: list[int] = []
+        tick = time.perf_counter()
+        window_start = self.elapsed
+        self.encoder.train()
+        while self.iteration < train.max_iters:
+            batch = source.next(self.device)
+            loss = self.algo.compute_loss(self.encoder, batch)["loss"]
+            if not math.isfinite(loss.item()):
+                raise RunError(
+                    f"loss became {loss.item()} at iteration {self.iteration + 1} of "
+                    f"{self.run_dir}; lower optim.lr (the last checkpoint is kept)"
+                )
+            self.optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            self.optimizer.step()
+            self.iteration += 1
+            losses.append(loss.item())
+            frames.append(batch.frame_idxs.shape[1])
+            now = time.perf_counter()
+            self.elapsed += now - tick
+            tick = now
+            last = self.iteration == train.max_iters
+            if self.iteration % train.log_every == 0 or last:
+                self._log(
+                    {
+                        "iter": self.iteration,
+                        "train/loss": float(np.mean(losses)),
+                        "train/frames_per_video": float(np.mean(frames)),
+                        "train/s_per_iter": round((self.elapsed - window_start) / len(losses), 5),
+                        "time_s": round(self.elapsed, 3),
+                    }
+                )
+                losses, frames = [], []
+                window_start = self.elapsed
+            if self.valid and (self.iteration % train.eval_every == 0 or last):
+                self._log({"iter": self.iteration, "valid/loss": self._evaluate()})
+                self.encoder.train()
+            if self.iteration % train.checkpoint_every == 0 and not last:
+                self._save()
+            tick = time.perf_counter()  # logging, evaluation and saving are not timed
+
+    @torch.no_grad()
+    def _evaluate(self) -> float:
+        self.encoder.eval()
+        values = [self.algo.compute_loss(self.encoder, b)["loss"].item() for b in self.valid]
+        return float(np.mean(values))
+
+    def _valid_batches(self) -> list[VideoBatch]:
+        cfg = self.config
+        if cfg.train.eval_batches == 0 or "valid" not in list_splits(cfg.data.root):
+            return []
+        present = set(list_embodiments(cfg.data.root, "valid"))
+        embodiments = [e for e in self.embodiments if e in present]
+        if not embodiments:
+            return []
+        cache = FrameCache.load(
+            cfg.data.root,
+            "valid",
+            embodiments,
+            cfg.data.image_size,
+            cfg.data.cache_dir,
+            workers=cfg.data.load_workers,
+        )
+        if len(cache) < 2:
+            return []
+        return fixed_batches(
+            cache,
+            self.sampler,
+            cfg.data.videos_per_batch,
+            cfg.data.frames_per_video,
+            cfg.train.eval_batches,
+            cfg.train.seed,
+            self.device,
+        )
+
+    def _log(self, record: dict[str, Any]) -> None:
+        rf.append_metrics(self.run_dir, record)
+        if self.on_log is not None:
+            self.on_log(record)
+
+    def _save(self) -> None:
+        rng: dict[str, Any] = {}
+        if self.source is not None:
+            rng["batches"] = self.source.state_dict()
+        rf.save_checkpoint(
+            self.run_dir,
+            {
+                "model": self.encoder.state_dict(),
+                "optimizer": self.optimizer.state_dict(),
+                "iteration": self.iteration,
+                "elapsed_s": self.elapsed,
+                "rng": rng,
+            },
+        )
+
+    def _restore(self, state: dict[str, Any]) -> None:
+        try:
+            self.encoder.load_state_dict(state["model"])
+            self.optimizer.load_state_dict(state["optimizer"])
+            self.iteration = int(state["iteration"])
+            self.elapsed = float(state["elapsed_s"])
+        except (KeyError, RuntimeError, ValueError) as exc:
+            raise RunError(f"checkpoint of {self.run_dir} does not fit its config: {exc}") from exc
+        if self.iteration > 0 and "batches" not in state.get("rng", {}):
+            raise RunError(f"checkpoint of {self.run_dir} lacks its batch generator state")
+
+    def _write_metadata(self, status: str) -> None:
+        cfg = self.config
+        manifest = read_manifest(cfg.data.root)
+        records = list_videos(cfg.data.root, "train", self.embodiments)
+        counts = {e: sum(r.embodiment == e for r in records) for e in self.embodiments}
+        rf.write_metadata(
+            self.run_dir,
+            {
+                "algo": cfg.algo,
+                "status": status,
+                "untrained": cfg.train.max_iters == 0,
+                "embodiments": self.embodiments,
+                "holdout": cfg.data.holdout,
+                "dataset": str(Path(cfg.data.root).resolve()),
+                "dataset_image_size": (manifest or {}).get("settings", {}).get("image_size"),
+                "train_videos": counts,
+                "valid_batches": len(self.valid),
+                "image_size": cfg.data.image_size,
+                "iterations": self.iteration,
+                "device": str(self.device),
+                "num_threads": torch.get_num_threads(),
+                "wall_clock_s": round(self.elapsed, 3),
+                "started_at": self.started_at,
+                "updated_at": _now(),
+                "versions": {
+                    "xirl": __version__,
+                    "torch": torch.__version__,
+                    "numpy": np.__version__,
+                    "python": platform.python_version(),
+                },
+            },
+        )
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
