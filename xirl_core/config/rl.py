@@ -1,0 +1,232 @@
+"""Settings of policy learning (``xirl train-rl``): the SAC agent and the RL run around it.
+
+Two models: ``SACConfig`` (the learner: networks, optimiser, temperature, targets) and
+``RLConfig`` (what it learns on: embodiment, reward, steps, envs, evaluation, device).
+Defaults are the CPU setting; ``SAC_PRESETS["paper"]`` and ``rl_preset("paper", ...)``
+hold the paper's values (spec xirl.md, "SAC"). Differences of the CPU defaults from the
+paper, and why:
+
+| field        | cpu     | paper      | why                                                     |
+|--------------|---------|------------|---------------------------------------------------------|
+| hidden_sizes | 256,256 | 1024,1024  | ~10x fewer flops per update (benchmarks/sac_speed.py)   |
+| batch_size   | 256     | 1024       | same                                                    |
+| lr           | 3e-4    | 1e-4       | the common SAC rate for 256-wide nets (Haarnoja 2018)   |
+| eval_episodes| 10      | 50         | evaluation time; the score is a mean of 1/3 steps       |
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BeforeValidator, Field, model_validator
+
+from xirl_core.config.base import XirlConfig
+from xirl_core.config.fields import EmbodimentName, Seed, VariantName, canonical_name
+
+Device = Literal["cpu", "cuda", "auto"]
+
+
+def _reward_kind(value: Any) -> str:
+    # Imported here, not at module level: xirl_core.rl imports this module, and the
+    # registry is the single list of reward kinds.
+    from xirl_core.rl.rewards import REWARDS
+
+    return canonical_name("reward kind", value, list(REWARDS))
+
+
+def _hidden_sizes(value: Any) -> list[int]:
+    if isinstance(value, str):
+        value = [part for part in value.split(",") if part.strip()]
+    if not isinstance(value, list | tuple) or not value:
+        raise ValueError(f"expected a non-empty list of layer widths (e.g. 256,256), got {value!r}")
+    try:
+        sizes = [int(v) for v in value]
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"layer widths must be integers, got {value!r}") from exc
+    if any(s < 1 or s > 65536 for s in sizes):
+        raise ValueError(f"layer widths must be in [1, 65536], got {sizes}")
+    return sizes
+
+
+RewardKind = Annotated[str, BeforeValidator(_reward_kind)]
+HiddenSizes = Annotated[list[int], BeforeValidator(_hidden_sizes)]
+
+
+class SACConfig(XirlConfig):
+    """The soft actor-critic learner (Haarnoja et al. 2018, with a learned temperature)."""
+
+    hidden_sizes: HiddenSizes = Field(
+        default_factory=lambda: [256, 256],
+        description="Hidden layer widths of the actor and of each critic (paper: 1024,1024).",
+    )
+    batch_size: int = Field(
+        256, ge=1, le=65536, description="Transitions per update (paper: 1024)."
+    )
+    buffer_size: int = Field(
+        1_000_000, ge=1, description="Replay capacity in transitions (paper: 1e6)."
+    )
+    lr: float = Field(
+        3e-4,
+        gt=0.0,
+        le=1.0,
+        description="Adam learning rate of actor, critics and temperature (paper: 1e-4).",
+    )
+    adam_betas: tuple[float, float] = Field(
+        (0.9, 0.999), description="Adam betas of the three optimisers (paper: 0.9,0.999)."
+    )
+    init_temperature: float = Field(
+        0.1, gt=0.0, description="Initial entropy temperature alpha (paper: 0.1)."
+    )
+    learn_temperature: bool = Field(
+        True, description="Tune alpha towards target_entropy (paper: true)."
+    )
+    target_entropy: float | None = Field(
+        None, description="Entropy target of the temperature loss; none = -(action dims)."
+    )
+    log_std_min: float = Field(-5.0, description="Lower end of the actor's log-std range.")
+    log_std_max: float = Field(2.0, description="Upper end of the actor's log-std range.")
+    discount: float = Field(0.99, ge=0.0, le=1.0, description="Discount gamma (paper: 0.99).")
+    tau: float = Field(
+        0.005, gt=0.0, le=1.0, description="Polyak rate of the target critics (paper: 0.005)."
+    )
+    critic_target_update_every: int = Field(
+        2, ge=1, description="Soft-update the target critics every this many updates (paper: 2)."
+    )
+    actor_update_every: int = Field(
+        1, ge=1, description="Update actor and temperature every this many updates (ref code: 1)."
+    )
+
+    @model_validator(mode="after")
+    def _check_ranges(self) -> SACConfig:
+        low, high = self.log_std_min, self.log_std_max
+        if not low < high:
+            raise ValueError(f"log_std_min ({low}) must be below log_std_max ({high})")
+        if not all(0.0 <= b < 1.0 for b in self.adam_betas):
+            raise ValueError(f"adam_betas must lie in [0, 1), got {list(self.adam_betas)}")
+        return self
+
+
+class RLConfig(XirlConfig):
+    """One SAC run on one embodiment's SweepToTop state env with one reward."""
+
+    embodiment: EmbodimentName = Field(
+        description="Embodiment that learns (gripper, shortstick, mediumstick, longstick)."
+    )
+    variant: VariantName = Field(
+        "TestLayout", description="X-MAGICAL task variant of training and evaluation envs."
+    )
+    reward: RewardKind = Field(
+        "env",
+        description="Reward kind: env (sparse task reward), learned (reward model on the "
+        "render of s_t+1), learned+env (learned + env_reward_weight * env), debris_height "
+        "(hand-made: mean debris y).",
+    )
+    reward_run: Path | None = Field(
+        None,
+        description="Pretrain run folder whose reward model (load_reward) the learned kinds "
+        "use, unless train_sac is given a model.",
+    )
+    env_reward_weight: float = Field(
+        1.0, ge=0.0, description="Weight of the sparse env reward added by learned+env."
+    )
+    steps: int = Field(
+        100_000,
+        ge=1,
+        description="Env transitions in all (summed over envs); a multiple of num_envs.",
+    )
+    seed_steps: int = Field(
+        5000,
+        ge=0,
+        description="First transitions taken with uniform random actions, before "
+        "any update (paper: 5000).",
+    )
+    num_envs: int = Field(
+        8,
+        ge=1,
+        le=256,
+        description="Training envs stepped together (one reward-model call "
+        "per step of all of them).",
+    )
+    updates_per_step: float = Field(
+        1.0, gt=0.0, le=64.0, description="SAC updates per single-env transition (paper: 1)."
+    )
+    frame_stack: int = Field(
+        3, ge=1, le=64, description="State vectors concatenated into one observation (paper: 3)."
+    )
+    max_episode_steps: int | None = Field(
+        None,
+        ge=1,
+        description="Episode length; none = the benchmark's horizon (100, longstick 50).",
+    )
+    eval_every: int = Field(
+        5000, ge=1, description="Evaluate every this many env transitions (paper: 5000)."
+    )
+    eval_episodes: int = Field(
+        10, ge=1, le=1000, description="Episodes per evaluation, deterministic actions (paper: 50)."
+    )
+    log_every: int = Field(
+        1000, ge=1, description="Write train/ metrics every this many env transitions."
+    )
+    checkpoint_every: int = Field(
+        10_000,
+        ge=1,
+        description="Save checkpoints/latest.pt (and the replay buffer) every "
+        "this many env transitions.",
+    )
+    device: Device = Field("auto", description="Torch device: cpu, cuda or auto (cuda if any).")
+    # 1 by default: measured on a shared 2-core machine, 2 threads gained ~1.3x when
+    # idle but fell ~100x (OpenMP spin-waits) when another process held the cores.
+    torch_threads: int = Field(
+        1, ge=0, le=1024, description="torch.set_num_threads; 0 leaves torch's default."
+    )
+    seed: Seed = Field(0, description="Seed of envs, networks, exploration and sampling.")
+    sac: SACConfig = Field(default_factory=SACConfig, description="The SAC learner.")
+
+    @model_validator(mode="after")
+    def _check_steps(self) -> RLConfig:
+        if self.steps % self.num_envs:
+            raise ValueError(
+                f"steps ({self.steps}) must be a multiple of num_envs ({self.num_envs}), "
+                f"e.g. {self.steps - self.steps % self.num_envs or self.num_envs}"
+            )
+        return self
+
+
+# The fields a resumed run may change: they alter how it runs, not what it learns.
+RESUMABLE_FIELDS: frozenset[str] = frozenset(
+    {
+        "steps",
+        "eval_every",
+        "log_every",
+        "checkpoint_every",
+        "device",
+        "torch_threads",
+        "reward_run",
+    }
+)
+
+SAC_PRESETS: dict[str, SACConfig] = {
+    "cpu": SACConfig(),
+    "paper": SACConfig(hidden_sizes=[1024, 1024], batch_size=1024, lr=1e-4),
+}
+
+# Paper RL steps per embodiment (spec xirl.md, "SAC"; mediumstick: the code's 250k).
+PAPER_STEPS: dict[str, int] = {
+    "longstick": 75_000,
+    "mediumstick": 250_000,
+    "shortstick": 500_000,
+    "gripper": 500_000,
+}
+
+
+def rl_preset(name: str, embodiment: str, **overrides: Any) -> RLConfig:
+    """A named RLConfig: ``cpu`` (the defaults) or ``paper`` (the paper's SAC, steps and
+    50 eval episodes); ``overrides`` are further fields, validated like the rest."""
+    name = canonical_name("preset", name, list(SAC_PRESETS))
+    base: dict[str, Any] = {"embodiment": embodiment, "sac": SAC_PRESETS[name].to_dict()}
+    if name == "paper":
+        emb = canonical_name("embodiment", embodiment, list(PAPER_STEPS))
+        base.update(steps=PAPER_STEPS[emb], eval_episodes=50)
+    base.update(overrides)
+    return RLConfig.model_validate(base)

@@ -1,0 +1,93 @@
+"""The RL run folder: its file names, creating it, checking a resume, and metadata.json.
+
+<run>/config.yaml     the resolved RLConfig (the run can be redone from it)
+      metadata.json   versions, device, dimensions, progress, finished flag
+      metrics.jsonl   train/... every log_every, eval/... every eval_every steps
+      checkpoints/    latest.pt + buffer-<step>-<token>/ (see checkpoint.py)
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+import torch
+
+import xirl_core
+from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig
+from xirl_core.errors import XirlError
+from xirl_core.io import atomic_write_json
+
+CONFIG_FILE = "config.yaml"
+METADATA_FILE = "metadata.json"
+METRICS_FILE = "metrics.jsonl"
+CHECKPOINT_DIR = "checkpoints"
+
+
+def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in d.items():
+        if isinstance(value, dict):
+            out.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def config_changes(saved: RLConfig, new: RLConfig) -> list[str]:
+    """Dotted names of the fields that differ, except those a resume may change."""
+    a, b = _flatten(saved.to_dict()), _flatten(new.to_dict())
+    return sorted(
+        k
+        for k in a.keys() | b.keys()
+        if a.get(k) != b.get(k) and k.split(".")[0] not in RESUMABLE_FIELDS
+    )
+
+
+def prepare_run_dir(out_dir: Path, config: RLConfig) -> bool:
+    """Create the run folder, or check that it holds this run (same settings but for
+    ``RESUMABLE_FIELDS``); write config.yaml. True if the folder held the run already."""
+    out_dir = Path(out_dir)
+    cfg_path = out_dir / CONFIG_FILE
+    if cfg_path.exists():
+        saved = RLConfig.load_yaml(cfg_path)
+        changed = config_changes(saved, config)
+        if changed:
+            a, b = _flatten(saved.to_dict()), _flatten(config.to_dict())
+            details = ", ".join(f"{k}: {a.get(k)!r} -> {b.get(k)!r}" for k in changed)
+            raise XirlError(
+                f"{out_dir} holds a run with other settings ({details}); only "
+                f"{', '.join(sorted(RESUMABLE_FIELDS))} may change on resume"
+            )
+        config.save_yaml(cfg_path)
+        return True
+    if out_dir.exists() and any(out_dir.iterdir()):
+        raise XirlError(f"{out_dir} is not empty and holds no {CONFIG_FILE}: not an RL run folder")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    config.save_yaml(cfg_path)
+    return False
+
+
+def write_metadata(out_dir: Path, facts: dict[str, Any]) -> None:
+    """Update metadata.json with ``facts`` and the software versions (keeps created_at)."""
+    path = Path(out_dir) / METADATA_FILE
+    meta: dict[str, Any] = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+    now = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    meta.setdefault("created_at", now)
+    meta.update(
+        updated_at=now,
+        xirl_version=xirl_core.__version__,
+        python=sys.version.split()[0],
+        platform=platform.platform(),
+        torch=torch.__version__,
+        numpy=np.__version__,
+        gymnasium=gymnasium.__version__,
+        **facts,
+    )
+    atomic_write_json(path, meta)
