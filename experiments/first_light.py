@@ -266,7 +266,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--data", default="data/first_light", help="The dataset folder.")
     parser.add_argument("--stage", choices=[*STAGES, "all"], default="all")
     parser.add_argument("--demos", type=int, default=150, help="Demos per embodiment.")
-    parser.add_argument("--iters", type=int, default=6000, help="TCC iterations.")
+    parser.add_argument("--iters", type=int, default=4000, help="TCC iterations.")
     parser.add_argument("--threads", type=int, default=None, help="torch threads (pretrain).")
     parser.add_argument("--check-demos", type=int, default=60)
     parser.add_argument("--check-rollouts", type=int, default=60)
