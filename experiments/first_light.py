@@ -205,8 +205,8 @@ class Experiment:
         curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
         for reward, seed in self.rl_queue():
             path = self.rl_dir(reward, seed) / "metrics.jsonl"
-            if not path.exists():
-                continue
+            if not self._side(reward, seed, "done.json").exists():
+                continue  # unfinished runs would cut every seed's curve short
             rows = [json.loads(line) for line in path.read_text().splitlines() if line]
             evals = [(r["env_steps"], r["eval/score"]) for r in rows if "eval/score" in r]
             if evals:
