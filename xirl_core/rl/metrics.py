@@ -12,22 +12,12 @@ import math
 from pathlib import Path
 from typing import Any
 
-from xirl_core.io import atomic_write_bytes
+from xirl_core.io import atomic_write_bytes, read_jsonl
 
 
 def read_metrics(path: Path) -> list[dict[str, Any]]:
-    """Every record of a metrics file (none if it does not exist); a torn last line
-    (a crash while appending) is skipped."""
-    path = Path(path)
-    if not path.exists():
-        return []
-    records = []
-    for line in path.read_text(encoding="utf-8").splitlines():
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
-    return records
+    """Every record of a metrics file (none if it does not exist)."""
+    return read_jsonl(path)
 
 
 def _clean(value: Any) -> Any:

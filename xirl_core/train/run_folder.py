@@ -22,7 +22,7 @@ import torch
 
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.errors import RunError
-from xirl_core.io import atomic_write_bytes, atomic_write_json
+from xirl_core.io import atomic_write_bytes, atomic_write_json, read_jsonl
 from xirl_core.models.embedder import Embedder
 from xirl_core.train.factory import build_encoder
 
@@ -79,16 +79,7 @@ def load_checkpoint(run_dir: Path, device: str | torch.device = "cpu") -> dict[s
 
 def read_metrics(run_dir: Path) -> list[dict[str, Any]]:
     """The complete records of metrics.jsonl (a torn last line is skipped)."""
-    path = Path(run_dir) / METRICS_FILE
-    if not path.is_file():
-        return []
-    records = []
-    for line in path.read_text(encoding="utf-8").splitlines():
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
-    return records
+    return read_jsonl(Path(run_dir) / METRICS_FILE)
 
 
 def truncate_metrics(run_dir: Path, last_iter: int) -> None:
