@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from xirl_core.config.rl import RLConfig, SACConfig
+from xirl_core.devices import resolve_device
 from xirl_core.errors import XirlError
 from xirl_core.rl.buffer import ReplayBuffer
 from xirl_core.rl.checkpoint import load_checkpoint, save_checkpoint
@@ -56,15 +57,6 @@ class Progress:
     wall_time: float = 0.0  # seconds of training, summed over sessions
     last_eval: int = -1  # env_steps of the last evaluation
     update_credit: float = 0.0  # fractional updates owed (updates_per_step < 1)
-
-
-def resolve_device(name: str) -> torch.device:
-    """``auto`` -> cuda when torch sees a GPU, else cpu; ``cuda`` without one fails."""
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if name == "cuda" and not torch.cuda.is_available():
-        raise XirlError("device 'cuda' requested but torch sees no GPU; allowed: cpu, auto")
-    return torch.device(name)
 
 
 def make_agent(config: SACConfig, obs_dim: int, action_dim: int, device: torch.device) -> SAC:

@@ -21,7 +21,6 @@ from xirl_core.data.augment import (
     RandomResizedCrop,
     VideoAugment,
 )
-from xirl_core.errors import XirlError
 from xirl_core.losses.tcc import TCCOptions
 from xirl_core.models.encoders import ENCODERS
 
@@ -59,12 +58,3 @@ def build_augment(augment: AugmentConfig) -> VideoAugment:
 
 def build_optimizer(params: Iterable[nn.Parameter], optim: OptimConfig) -> torch.optim.Optimizer:
     return torch.optim.Adam(params, lr=optim.lr, betas=optim.betas, weight_decay=optim.weight_decay)
-
-
-def resolve_device(name: str) -> torch.device:
-    """auto: cuda when available, else cpu; cuda refused when there is none."""
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if name == "cuda" and not torch.cuda.is_available():
-        raise XirlError("device 'cuda' asked for, but torch sees no CUDA GPU (use cpu or auto)")
-    return torch.device(name)

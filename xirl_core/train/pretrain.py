@@ -37,6 +37,7 @@ from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.manifest import read_manifest, settings_diff
 from xirl_core.data.samplers import make_frame_sampler
+from xirl_core.devices import resolve_device
 from xirl_core.errors import DatasetError, RunError
 from xirl_core.train import run_folder as rf
 from xirl_core.train.batches import BatchSource, fixed_batches
@@ -45,7 +46,6 @@ from xirl_core.train.factory import (
     build_augment,
     build_encoder,
     build_optimizer,
-    resolve_device,
 )
 
 LogCallback = Callable[[dict[str, Any]], None]
