@@ -8,6 +8,7 @@ instead of a silently ignored setting.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -53,7 +54,41 @@ class XirlConfig(BaseModel):
             raise XirlError(f"cannot read config {path}: {exc.strerror or exc}") from exc
         return cls.from_yaml(text)
 
+    def fingerprint(self, resumable: frozenset[str] = frozenset()) -> dict[str, Any]:
+        """Flattened settings (dotted keys) a resumed run must share: every field but
+        those named in ``resumable`` (a name also covers the fields nested under it)."""
+        return {
+            k: v
+            for k, v in flatten(self.to_dict()).items()
+            if not any(k == r or k.startswith(f"{r}.") for r in resumable)
+        }
+
     @classmethod
     def field_help(cls, name: str) -> str:
         """The field's description, for CLI help texts built from the model."""
         return cls.model_fields[name].description or ""
+
+
+def flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested mappings as one level with dotted keys: {"a": {"b": 1}} -> {"a.b": 1}."""
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, f"{name}."))
+        else:
+            out[name] = value
+    return out
+
+
+def settings_diff(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
+    """``"key: old -> new"`` for every setting that differs (keys in sorted order)."""
+    missing = object()
+    lines = []
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key, missing), new.get(key, missing)
+        if a != b:
+            shown_a = "(unset)" if a is missing else repr(a)
+            shown_b = "(unset)" if b is missing else repr(b)
+            lines.append(f"{key}: {shown_a} -> {shown_b}")
+    return lines

@@ -206,18 +206,6 @@ class PretrainConfig(XirlConfig):
         """Aliases (xirl) are stored as the algorithm's own name (tcc)."""
         return _algorithms()[value].name
 
-    def fingerprint(self) -> dict[str, Any]:
+    def fingerprint(self, resumable: frozenset[str] = RESUMABLE_FIELDS) -> dict[str, Any]:
         """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left out)."""
-        flat = _flatten(self.to_dict())
-        return {k: v for k, v in flat.items() if k not in RESUMABLE_FIELDS}
-
-
-def _flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            out.update(_flatten(value, f"{name}."))
-        else:
-            out[name] = value
-    return out
+        return super().fingerprint(resumable)

@@ -192,6 +192,10 @@ class RLConfig(XirlConfig):
             )
         return self
 
+    def fingerprint(self, resumable: frozenset[str] | None = None) -> dict[str, Any]:
+        """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left out)."""
+        return super().fingerprint(RESUMABLE_FIELDS if resumable is None else resumable)
+
 
 # The fields a resumed run may change: they alter how it runs, not what it learns.
 RESUMABLE_FIELDS: frozenset[str] = frozenset(

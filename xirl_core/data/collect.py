@@ -21,13 +21,13 @@ from typing import Any, Literal
 
 import gymnasium as gym
 
+from xirl_core.config.base import settings_diff
 from xirl_core.config.collect import CollectConfig
 from xirl_core.config.fields import SPLITS
 from xirl_core.data.manifest import (
     build_manifest,
     manifest_path,
     read_manifest,
-    settings_diff,
     write_manifest,
 )
 from xirl_core.data.rollout import make_collect_env, run_episode

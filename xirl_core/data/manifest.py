@@ -44,19 +44,6 @@ def read_manifest(root: Path) -> dict[str, Any] | None:
     return data
 
 
-def settings_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
-    """``"key: old -> new"`` for every setting that differs (keys in sorted order)."""
-    missing = object()
-    lines = []
-    for key in sorted(set(old) | set(new)):
-        a, b = old.get(key, missing), new.get(key, missing)
-        if a != b:
-            shown_a = "(unset)" if a is missing else repr(a)
-            shown_b = "(unset)" if b is missing else repr(b)
-            lines.append(f"{key}: {shown_a} -> {shown_b}")
-    return lines
-
-
 def split_stats(demos: Iterable[DemoInfo], failed: Iterable[FailedDemo]) -> dict[str, Any]:
     """Counts and length statistics (population std) of one group of demos."""
     demos, failed = list(demos), list(failed)

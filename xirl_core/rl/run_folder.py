@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 import xirl_core
+from xirl_core.config.base import settings_diff
 from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig
 from xirl_core.errors import XirlError
 from xirl_core.io import atomic_write_json
@@ -30,26 +31,6 @@ METRICS_FILE = "metrics.jsonl"
 CHECKPOINT_DIR = "checkpoints"
 
 
-def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in d.items():
-        if isinstance(value, dict):
-            out.update(_flatten(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
-
-
-def config_changes(saved: RLConfig, new: RLConfig) -> list[str]:
-    """Dotted names of the fields that differ, except those a resume may change."""
-    a, b = _flatten(saved.to_dict()), _flatten(new.to_dict())
-    return sorted(
-        k
-        for k in a.keys() | b.keys()
-        if a.get(k) != b.get(k) and k.split(".")[0] not in RESUMABLE_FIELDS
-    )
-
-
 def prepare_run_dir(out_dir: Path, config: RLConfig) -> bool:
     """Create the run folder, or check that it holds this run (same settings but for
     ``RESUMABLE_FIELDS``); write config.yaml. True if the folder held the run already."""
@@ -57,12 +38,10 @@ def prepare_run_dir(out_dir: Path, config: RLConfig) -> bool:
     cfg_path = out_dir / CONFIG_FILE
     if cfg_path.exists():
         saved = RLConfig.load_yaml(cfg_path)
-        changed = config_changes(saved, config)
+        changed = settings_diff(saved.fingerprint(), config.fingerprint())
         if changed:
-            a, b = _flatten(saved.to_dict()), _flatten(config.to_dict())
-            details = ", ".join(f"{k}: {a.get(k)!r} -> {b.get(k)!r}" for k in changed)
             raise XirlError(
-                f"{out_dir} holds a run with other settings ({details}); only "
+                f"{out_dir} holds a run with other settings ({', '.join(changed)}); only "
                 f"{', '.join(sorted(RESUMABLE_FIELDS))} may change on resume"
             )
         config.save_yaml(cfg_path)

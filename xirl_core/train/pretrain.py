@@ -32,10 +32,11 @@ import torch
 
 from xirl_core import __version__
 from xirl_core.algos.base import Algorithm, VideoBatch
+from xirl_core.config.base import settings_diff
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
 from xirl_core.data.frame_cache import FrameCache
-from xirl_core.data.manifest import read_manifest, settings_diff
+from xirl_core.data.manifest import read_manifest
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.devices import resolve_device
 from xirl_core.errors import DatasetError, RunError
