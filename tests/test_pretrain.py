@@ -4,6 +4,9 @@ refusals, and the untrained control."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -64,7 +67,9 @@ def test_config_yaml_round_trip_and_aliases(tmp_path):
     ("data", "message"),
     [
         ({"algo": "simclr"}, "unknown algorithm 'simclr'; known: tcc, xirl"),
-        ({"model": {"encoder": "resnet"}}, "unknown encoder 'resnet'; known: small_cnn"),
+        ({"model": {"encoder": "resnet"}}, "unknown encoder 'resnet'; known: small_cnn, resnet18"),
+        ({"model": {"init": "imagenet"}}, "init 'imagenet' needs encoder 'resnet18'"),
+        ({"preset": "gpu"}, "unknown preset 'gpu'; allowed: paper, cpu"),
         ({"loss": {"loss_type": "mse"}}, "unknown TCC loss type 'mse'"),
         ({"data": {"embodiments": "gripper", "holdout": "gripper"}}, "cannot be trained on"),
         ({"data": {"holdout": "arm"}}, "unknown embodiment 'arm'"),
@@ -141,8 +146,74 @@ def test_run_folder_contents(tiny_dataset, tmp_path):
     assert records == logged
     assert [r["iter"] for r in records if "train/loss" in r] == [2, 4, 6]
     assert [r["iter"] for r in records if "valid/loss" in r] == [0, 3, 6]
-    state = torch.load(run / "checkpoints" / "latest.pt", weights_only=True)
+    evals = [r for r in records if "valid/loss" in r]
+    for emb in ("gripper", "longstick"):  # every embodiment's own figures, each evaluation
+        assert all(f"valid/loss/{emb}" in r for r in evals)
+        assert all(-1.0 <= r[f"valid/tau/{emb}"] <= 1.0 for r in evals)
+        assert all(-1.0 <= r[f"valid/tau_cross/{emb}"] <= 1.0 for r in evals)
+    assert all(0.0 <= r["train/data_share"] <= 1.0 for r in records if "train/loss" in r)
+    assert meta["init_weights"] == "random" and meta["precision"] in ("fp32", "bf16")
+    assert meta["dataset_manifest_sha256"] is None  # the hand-made dataset has no manifest
+    assert meta["versions"]["code"].startswith(meta["versions"]["xirl"])
+    assert [p.name for p in rf.list_checkpoints(run)] == ["iter_0000003.pt", "iter_0000006.pt"]
+    state = torch.load(run / "checkpoints" / "iter_0000006.pt", weights_only=True)
     assert state["iteration"] == 6 and {"model", "optimizer", "rng"} <= set(state)
+
+
+def test_only_the_newest_checkpoints_are_kept(tiny_dataset, tmp_path):
+    config = tiny_config(tiny_dataset, checkpoint_every=1, keep_checkpoints=2, eval_videos=0)
+    run = pretrain(config, tmp_path / "run")
+    assert [p.name for p in rf.list_checkpoints(run)] == ["iter_0000005.pt", "iter_0000006.pt"]
+    assert rf.latest_checkpoint(run).name == "iter_0000006.pt"
+
+
+def test_the_held_out_embodiment_is_evaluated_not_trained(tiny_dataset, tmp_path):
+    config = tiny_config(tiny_dataset, max_iters=1).to_dict()
+    config["data"]["holdout"] = "longstick"
+    run = pretrain(PretrainConfig.model_validate(config), tmp_path / "run")
+    last = [r for r in rf.read_metrics(run) if "valid/loss" in r][-1]
+    assert {"valid/tau/longstick", "valid/tau_cross/longstick", "valid/loss/longstick"} <= set(last)
+
+
+KILLABLE_RUN = """
+import sys, time
+from pathlib import Path
+from xirl_core.config.pretrain import PretrainConfig
+from xirl_core.train import pretrain
+config = PretrainConfig.load_yaml(Path(sys.argv[1]))
+pretrain(config, Path(sys.argv[2]), on_log=lambda record: time.sleep(0.3))
+"""
+
+
+def test_a_killed_run_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_path):
+    config = tiny_config(tiny_dataset, max_iters=12, log_every=1, checkpoint_every=2)
+    config_file = tmp_path / "config.yaml"
+    config.save_yaml(config_file)
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-c", KILLABLE_RUN, str(config_file), str(killed)])
+    try:
+        deadline = time.monotonic() + 60
+        while not rf.list_checkpoints(killed) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        proc.kill()  # SIGKILL: no chance to clean up
+    finally:
+        proc.wait()
+    cut = rf.load_checkpoint(killed)["iteration"]
+    assert proc.returncode != 0 and 0 < cut < 12
+    pretrain(config, killed)
+    whole = pretrain(config, tmp_path / "whole")
+    a, b = rf.load_checkpoint(whole), rf.load_checkpoint(killed)
+    assert b["iteration"] == 12
+    assert all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())
+    strip = [
+        {k: v for k, v in r.items() if "time" not in k and "s_per" not in k and "share" not in k}
+        for r in rf.read_metrics(whole)
+    ]
+    again = [
+        {k: v for k, v in r.items() if "time" not in k and "s_per" not in k and "share" not in k}
+        for r in rf.read_metrics(killed)
+    ]
+    assert again == strip
 
 
 def test_a_resumed_run_ends_where_an_uninterrupted_one_does(tiny_dataset, tmp_path):
@@ -170,9 +241,9 @@ def test_resume_drops_metrics_logged_after_the_checkpoint(tiny_dataset, tmp_path
 
 def test_finished_run_called_again_changes_nothing(tiny_dataset, tmp_path):
     run = pretrain(tiny_config(tiny_dataset, max_iters=2), tmp_path / "run")
-    before = (run / rf.CHECKPOINT_FILE).read_bytes()
+    before = rf.latest_checkpoint(run).read_bytes()
     pretrain(tiny_config(tiny_dataset, max_iters=2), run)
-    assert (run / rf.CHECKPOINT_FILE).read_bytes() == before
+    assert rf.latest_checkpoint(run).read_bytes() == before
     with pytest.raises(RunError, match="past max_iters 1"):
         pretrain(tiny_config(tiny_dataset, max_iters=1), run)
 

@@ -45,7 +45,9 @@ def test_goal_files_and_their_values(run, tiny_dataset):
     assert info["distance_scale"] == pytest.approx(1 / mean_first, rel=1e-5)
     assert info["distance"] == "l2" and info["image_size"] == 16
     assert info["render_size"] == 24  # no dataset.json: the frames' size
-    assert info["checkpoint"] == "checkpoints/latest.pt" and len(info["checkpoint_sha256"]) == 64
+    assert (
+        info["checkpoint"] == "checkpoints/iter_0000000.pt" and len(info["checkpoint_sha256"]) == 64
+    )
 
 
 def test_reward_values_shape_sign_and_any_frame_size(run, tiny_dataset):

@@ -17,7 +17,22 @@ from pydantic import BeforeValidator, Field, field_validator, model_validator
 
 from xirl_core.config.augment import AugmentConfig
 from xirl_core.config.base import XirlConfig
-from xirl_core.config.fields import EmbodimentList, EmbodimentName, ImageSize, Seed
+from xirl_core.config.fields import (
+    EmbodimentList,
+    EmbodimentName,
+    ImageSize,
+    Seed,
+    canonical_name,
+)
+
+PRESETS: tuple[str, ...] = ("paper", "cpu")
+
+
+def _preset(value: Any) -> str:
+    return canonical_name("preset", value, PRESETS)
+
+
+PresetName = Annotated[str, BeforeValidator(_preset)]
 
 
 def _registry_name(kind: str, registry: Callable[[], Mapping[str, Any]]) -> BeforeValidator:
@@ -98,11 +113,43 @@ class ModelConfig(XirlConfig):
     """The encoder phi."""
 
     encoder: Annotated[str, _registry_name("encoder", _encoders)] = Field(
-        "small_cnn", description="Encoder architecture (xirl_core.models.ENCODERS)."
+        "small_cnn", description="Encoder architecture: small_cnn or resnet18."
     )
-    width: int = Field(32, ge=1, le=1024, description="Channels of the first conv block.")
-    depth: int = Field(4, ge=1, le=8, description="Stride-2 conv blocks (small_cnn).")
+    width: int | None = Field(
+        None,
+        ge=1,
+        le=1024,
+        description="Channels of the first block (default: the encoder's own, 32 small_cnn, "
+        "64 resnet18).",
+    )
+    depth: int | None = Field(
+        None,
+        ge=1,
+        le=8,
+        description="Stride-2 blocks of small_cnn (default 4) or stages of resnet18 (1-4, "
+        "default 4).",
+    )
     embedding_dim: int = Field(32, ge=1, le=4096, description="Embedding size D (spec: 32).")
+    init: Literal["random", "imagenet"] = Field(
+        "random",
+        description="Initial weights: random, or imagenet (resnet18 only: a torchvision "
+        "checkpoint from `weights` or the torch hub cache; random, with a warning, when "
+        "there is none).",
+    )
+    weights: Path | None = Field(
+        None,
+        description="A torchvision resnet18-*.pth file (default: looked up in the torch hub "
+        "cache). Nothing is downloaded.",
+    )
+
+    @model_validator(mode="after")
+    def _imagenet_needs_resnet(self) -> ModelConfig:
+        if self.init == "imagenet" and self.encoder != "resnet18":
+            raise ValueError(
+                f"init 'imagenet' needs encoder 'resnet18', got {self.encoder!r} "
+                "(ImageNet weights exist only for the ResNet-18)"
+            )
+        return self
 
 
 class OptimConfig(XirlConfig):
@@ -146,6 +193,17 @@ class TCCLossConfig(XirlConfig):
     label_smoothing: float = Field(
         0.1, ge=0.0, lt=1.0, description="Label smoothing (classification)."
     )
+    stochastic_matching: bool = Field(
+        False,
+        description="Random 2-video cycles from one start frame each (spec: no, every "
+        "ordered pair and frame).",
+    )
+    num_cycles: int | None = Field(
+        None, ge=1, description="Cycles per batch with stochastic matching (default B*T)."
+    )
+    normalize_indices: bool = Field(
+        True, description="Regress time as frame index / video length (spec: yes)."
+    )
 
 
 class TrainConfig(XirlConfig):
@@ -169,6 +227,27 @@ class TrainConfig(XirlConfig):
     checkpoint_every: int = Field(
         100, ge=1, description="Iterations between checkpoints (and one at the end)."
     )
+    keep_checkpoints: int = Field(
+        3, ge=1, le=1000, description="Checkpoints kept (the newest; each names its iteration)."
+    )
+    eval_videos: int = Field(
+        10,
+        ge=0,
+        le=1000,
+        description="Valid videos per embodiment embedded for Kendall's tau at each "
+        "evaluation (0: no tau).",
+    )
+    precision: Literal["auto", "fp32", "bf16"] = Field(
+        "auto",
+        description="Encoder arithmetic: bf16 autocast (the loss stays fp32), fp32, or auto "
+        "(bf16 on a CPU with bf16 matrix units, fp32 otherwise).",
+    )
+    channels_last: bool = Field(
+        True, description="Channels-last memory format for the encoder's convolutions."
+    )
+    tensorboard: bool = Field(
+        True, description="Also write TensorBoard event files when tensorboard is installed."
+    )
 
 
 # Settings that do not change what the run computes: a run folder may be resumed with
@@ -181,6 +260,10 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
         "train.log_every",
         "train.eval_every",
         "train.checkpoint_every",
+        "train.keep_checkpoints",
+        "train.eval_videos",
+        "train.tensorboard",
+        "preset",
         "data.load_workers",
         "data.cache_dir",
     }
@@ -192,6 +275,9 @@ class PretrainConfig(XirlConfig):
 
     algo: Annotated[str, _registry_name("algorithm", _algorithms)] = Field(
         "tcc", description="Representation algorithm (tcc, alias xirl)."
+    )
+    preset: PresetName | None = Field(
+        None, description="The preset the defaults came from (paper or cpu), as recorded."
     )
     data: PretrainDataConfig = Field(default_factory=PretrainDataConfig, description="Data.")
     model: ModelConfig = Field(default_factory=ModelConfig, description="Encoder.")
@@ -209,3 +295,39 @@ class PretrainConfig(XirlConfig):
     def fingerprint(self, resumable: frozenset[str] = RESUMABLE_FIELDS) -> dict[str, Any]:
         """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left out)."""
         return super().fingerprint(resumable)
+
+
+# Each preset is a layer over the model's defaults (which are the cpu preset's values):
+# a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
+PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
+    # The reference implementation's values (spec: "Preset paper"); the paper's text
+    # differs on several (docs/pretrain.md lists both).
+    "paper": {
+        "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
+        "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
+        "optim": {"lr": 1e-5, "weight_decay": 1e-4, "betas": [0.9, 0.999]},
+        "loss": {
+            "loss_type": "regression_mse",
+            "similarity": "l2",
+            "temperature": 1.0,
+            "normalize_embeddings": False,
+        },
+        "augment": {"crop": {"scale": [0.8, 1.0]}},
+        "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
+    },
+    # Chosen by measurement on a 2-core CPU (docs/pretrain.md, "The cpu preset").
+    "cpu": {},
+}
+
+
+def default_preset() -> str:
+    """``paper`` where torch sees a CUDA GPU (the reference's setting), else ``cpu``."""
+    import torch  # the config package stays importable without loading torch
+
+    return "paper" if torch.cuda.is_available() else "cpu"
+
+
+def pretrain_preset(name: str) -> dict[str, Any]:
+    """The layer of preset ``name`` (with ``preset`` itself recorded in it)."""
+    name = _preset(name)
+    return {**PRETRAIN_PRESETS[name], "preset": name}

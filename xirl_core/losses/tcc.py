@@ -1,25 +1,39 @@
-"""Deterministic temporal cycle-consistency (TCC) loss, all ordered pairs at once.
+"""Temporal cycle-consistency (TCC) loss: deterministic (all pairs) or stochastic cycles.
 
-Spec: "TCC loss (deterministic, the X-MAGICAL setting)". For embeddings E (B, T, D)
-and every ordered pair (i, j), i != j:
+Spec: "TCC loss" (the XIRL reference method). For embeddings E (B, T, D), a cycle
+starts at frame t of video i, jumps to its soft nearest neighbour in another video j
+and comes back to i:
 
-    alpha  = softmax_rows(sim(E_i, E_j))     (T, T)  soft nearest neighbours in j
-    v      = alpha @ E_j                      (T, D)
-    logits = sim(v, E_i)                      (T, T)  row t should point back at t
+    alpha  = softmax(sim(E_i[t], E_j))     (T,)  soft nearest neighbour in j
+    v      = alpha @ E_j                   (D,)
+    logits = sim(v, E_i)                   (T,)  should point back at t
 
 sim "l2" is -(squared euclidean distance) / D / temperature (/ D only when the
-embeddings are not unit-normalised), "cosine" is dot / temperature (a cosine when
-``normalize_embeddings``). The B(B-1) pairs are stacked on a leading axis, so one call
-is a handful of batched matmuls, with no Python loop over pairs. Normalised time is
-steps = frame index / the video's frame count.
+embeddings are not unit-normalised, so the scale does not grow with D), "cosine" is
+dot / temperature (a cosine when ``normalize_embeddings``).
 
-Loss types (``LOSS_TYPES``), averaged over all B(B-1)T rows:
+Which cycles are scored:
 
-- regression_mse: mu = softmax(logits) @ steps, (mu - steps[t])^2 (the default);
-- regression_mse_var: exp(-log var) (mu - steps[t])^2 + lambda log var,
-  var = softmax(logits) @ (steps - mu)^2 (lambda 0.001; var clamped at 1e-12 so a
-  collapsed row cannot give log 0);
-- regression_huber: Huber(mu, steps[t]) with delta 0.1;
+- deterministic (``stochastic_matching=False``, the X-MAGICAL setting): every frame t
+  of every ordered pair (i, j), i != j, i.e. B(B-1)T cycles. The pairs are stacked on
+  a leading axis, so one call is a handful of batched matmuls, no Python loop;
+- stochastic (``stochastic_matching=True``): ``num_cycles`` (default B*T) random
+  cycles, each a video i, a different video j and a start frame t drawn uniformly.
+  This is the reference's cheaper estimate: its cost grows with the number of cycles,
+  not with B^2. The draws (``draw_cycles``, order documented there) use ``generator``
+  so a seeded run is reproducible, and are gathered into batched tensors too.
+
+Time: steps = frame index / the video's frame count (``normalize_indices``, so videos
+of different lengths share a [0, 1) clock) or the raw frame indices.
+
+Loss types (``LOSS_TYPES``), averaged over the scored cycles; beta = softmax(logits),
+mu = beta @ steps_i, the predicted time of the cycle's return:
+
+- regression_mse: (mu - steps_i[t])^2 (the default);
+- regression_mse_var: exp(-log var) (mu - steps_i[t])^2 + lambda log var,
+  var = beta @ (steps_i - mu)^2 (lambda 0.001; var clamped at 1e-12 so a collapsed
+  row cannot give log 0);
+- regression_huber: Huber(mu, steps_i[t]) with delta 0.1;
 - classification: cross-entropy of logits against label t, label smoothing 0.1.
 """
 
@@ -36,7 +50,11 @@ from xirl_core.errors import XirlError
 
 @dataclass(frozen=True)
 class TCCOptions:
-    """The loss's settings, plain values (spec: X-MAGICAL values as defaults)."""
+    """The loss's settings, plain values (spec: X-MAGICAL values as defaults).
+
+    The fields are exactly ``tcc_loss``'s keyword arguments (less ``generator``, which
+    is state, not a setting), so ``tcc_loss(e, i, n, **dataclasses.asdict(opts))``
+    works. New fields go at the end so positional construction keeps its meaning."""
 
     loss_type: str = "regression_mse"
     similarity: str = "l2"
@@ -45,6 +63,9 @@ class TCCOptions:
     variance_lambda: float = 0.001
     huber_delta: float = 0.1
     label_smoothing: float = 0.1
+    stochastic_matching: bool = False
+    normalize_indices: bool = True
+    num_cycles: int | None = None  # stochastic only; None: B*T
 
 
 def neg_squared_l2(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
@@ -68,39 +89,51 @@ SIMILARITIES: dict[str, tuple[Callable[[torch.Tensor, torch.Tensor], torch.Tenso
 }
 
 
-def _predicted_time(logits: torch.Tensor, steps: torch.Tensor) -> tuple[torch.Tensor, ...]:
+def _predicted_time(
+    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """beta (N, T), mu (N,) and the target time steps[label] (N,) of N cycles."""
     beta = logits.softmax(dim=-1)
-    mu = (beta * steps.unsqueeze(-2)).sum(-1)
-    return beta, mu
+    mu = (beta * steps).sum(-1)
+    target = steps.gather(-1, labels.unsqueeze(-1)).squeeze(-1)
+    return beta, mu, target
 
 
-def regression_mse(logits: torch.Tensor, steps: torch.Tensor, opts: TCCOptions) -> torch.Tensor:
-    _, mu = _predicted_time(logits, steps)
-    return F.mse_loss(mu, steps)
+def regression_mse(
+    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, opts: TCCOptions
+) -> torch.Tensor:
+    _, mu, target = _predicted_time(logits, steps, labels)
+    return F.mse_loss(mu, target)
 
 
-def regression_mse_var(logits: torch.Tensor, steps: torch.Tensor, opts: TCCOptions) -> torch.Tensor:
-    beta, mu = _predicted_time(logits, steps)
-    var = (beta * (steps.unsqueeze(-2) - mu.unsqueeze(-1)) ** 2).sum(-1)
+def regression_mse_var(
+    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, opts: TCCOptions
+) -> torch.Tensor:
+    beta, mu, target = _predicted_time(logits, steps, labels)
+    var = (beta * (steps - mu.unsqueeze(-1)) ** 2).sum(-1)
     log_var = var.clamp_min(1e-12).log()
-    return (torch.exp(-log_var) * (steps - mu) ** 2 + opts.variance_lambda * log_var).mean()
+    return (torch.exp(-log_var) * (target - mu) ** 2 + opts.variance_lambda * log_var).mean()
 
 
-def regression_huber(logits: torch.Tensor, steps: torch.Tensor, opts: TCCOptions) -> torch.Tensor:
-    _, mu = _predicted_time(logits, steps)
-    return F.huber_loss(mu, steps, delta=opts.huber_delta)
+def regression_huber(
+    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, opts: TCCOptions
+) -> torch.Tensor:
+    _, mu, target = _predicted_time(logits, steps, labels)
+    return F.huber_loss(mu, target, delta=opts.huber_delta)
 
 
-def classification(logits: torch.Tensor, steps: torch.Tensor, opts: TCCOptions) -> torch.Tensor:
-    t = logits.shape[-1]
-    labels = torch.arange(t, device=logits.device).expand(logits.shape[:-1])
-    return F.cross_entropy(
-        logits.reshape(-1, t), labels.reshape(-1), label_smoothing=opts.label_smoothing
-    )
+def classification(
+    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, opts: TCCOptions
+) -> torch.Tensor:
+    return F.cross_entropy(logits, labels, label_smoothing=opts.label_smoothing)
 
 
-# name -> loss(logits (P, T, T), steps of video i (P, T), options) -> scalar
-LOSS_TYPES: dict[str, Callable[[torch.Tensor, torch.Tensor, TCCOptions], torch.Tensor]] = {
+# name -> loss(logits (N, T), steps of each cycle's video i (N, T), start frames (N,),
+# options) -> scalar mean over the N cycles. Both matching modes flatten their cycles to
+# this one layout, so a loss type is written once.
+LOSS_TYPES: dict[
+    str, Callable[[torch.Tensor, torch.Tensor, torch.Tensor, TCCOptions], torch.Tensor]
+] = {
     "regression_mse": regression_mse,
     "regression_mse_var": regression_mse_var,
     "regression_huber": regression_huber,
@@ -108,35 +141,112 @@ LOSS_TYPES: dict[str, Callable[[torch.Tensor, torch.Tensor, TCCOptions], torch.T
 }
 
 
+def draw_cycles(
+    b: int,
+    t: int,
+    num_cycles: int,
+    generator: torch.Generator | None = None,
+    device: torch.device | str | None = None,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(i, j, start), each int64 (num_cycles,): random cycles of length 2, i != j.
+
+    Drawn on the generator's device (CPU for ``None``: torch's global generator) and
+    then moved to ``device``, so a CPU generator gives the same cycles whatever device
+    the embeddings are on. The draw order is part of the contract (tests replay it):
+
+        i      = randint(0, b, (n,))
+        j      = (i + randint(1, b, (n,))) % b   # uniform over the b - 1 others
+        start  = randint(0, t, (n,))
+    """
+    where = generator.device if generator is not None else torch.device("cpu")
+    shape = (num_cycles,)
+    i = torch.randint(0, b, shape, generator=generator, device=where)
+    j = (i + torch.randint(1, b, shape, generator=generator, device=where)) % b
+    start = torch.randint(0, t, shape, generator=generator, device=where)
+    return i.to(device), j.to(device), start.to(device)
+
+
 def tcc_loss(
     embs: torch.Tensor,
     frame_idxs: torch.Tensor,
-    num_frames: torch.Tensor,
-    opts: TCCOptions = TCCOptions(),  # noqa: B008 (frozen, so a shared default is safe)
+    video_lens: torch.Tensor,
+    *,
+    stochastic_matching: bool = False,
+    loss_type: str = "regression_mse",
+    similarity: str = "l2",
+    temperature: float = 1.0,
+    normalize_embeddings: bool = False,
+    normalize_indices: bool = True,
+    variance_lambda: float = 0.001,
+    huber_delta: float = 0.1,
+    label_smoothing: float = 0.1,
+    num_cycles: int | None = None,
+    generator: torch.Generator | None = None,
 ) -> torch.Tensor:
     """Mean TCC loss of embeddings (B, T, D) of frames ``frame_idxs`` (B, T) of videos
-    with ``num_frames`` (B,) frames each."""
+    with ``video_lens`` (B,) frames each (see the module docstring for the settings).
+
+    ``num_cycles`` and ``generator`` only matter with ``stochastic_matching``; the
+    deterministic loss uses no randomness at all."""
     if embs.ndim != 3 or embs.shape[0] < 2:
         raise XirlError(f"TCC needs embeddings (B >= 2, T, D), got {tuple(embs.shape)}")
-    if tuple(frame_idxs.shape) != tuple(embs.shape[:2]) or num_frames.shape != embs.shape[:1]:
+    if tuple(frame_idxs.shape) != tuple(embs.shape[:2]) or video_lens.shape != embs.shape[:1]:
         raise XirlError(
-            f"frame_idxs {tuple(frame_idxs.shape)} and num_frames {tuple(num_frames.shape)} "
+            f"frame_idxs {tuple(frame_idxs.shape)} and video_lens {tuple(video_lens.shape)} "
             f"must be (B, T) = {tuple(embs.shape[:2])} and (B,)"
         )
-    if opts.similarity not in SIMILARITIES or opts.loss_type not in LOSS_TYPES:
+    if similarity not in SIMILARITIES or loss_type not in LOSS_TYPES:
         raise XirlError(
-            f"unknown TCC similarity {opts.similarity!r} or loss type {opts.loss_type!r}; "
+            f"unknown TCC similarity {similarity!r} or loss type {loss_type!r}; "
             f"known: {', '.join(SIMILARITIES)} and {', '.join(LOSS_TYPES)}"
         )
-    b, _, d = embs.shape
-    if opts.normalize_embeddings:
+    if not temperature > 0:  # also refuses nan
+        raise XirlError(f"TCC temperature must be > 0, got {temperature!r}")
+    if num_cycles is not None and (
+        isinstance(num_cycles, bool) or not isinstance(num_cycles, int) or num_cycles < 1
+    ):
+        raise XirlError(f"TCC num_cycles must be an integer >= 1 (or None), got {num_cycles!r}")
+    opts = TCCOptions(
+        loss_type=loss_type,
+        similarity=similarity,
+        temperature=temperature,
+        normalize_embeddings=normalize_embeddings,
+        variance_lambda=variance_lambda,
+        huber_delta=huber_delta,
+        label_smoothing=label_smoothing,
+        stochastic_matching=stochastic_matching,
+        normalize_indices=normalize_indices,
+        num_cycles=num_cycles,
+    )
+
+    b, t, d = embs.shape
+    if normalize_embeddings:
         embs = F.normalize(embs, dim=-1)
-    sim, per_dim = SIMILARITIES[opts.similarity]
-    scale = opts.temperature * (d if per_dim and not opts.normalize_embeddings else 1)
-    steps = frame_idxs.to(embs.dtype) / num_frames.to(embs.dtype).unsqueeze(-1)
+    sim_fn, per_dim = SIMILARITIES[similarity]
+    scale = temperature * (d if per_dim and not normalize_embeddings else 1)
+
+    def sim(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        return sim_fn(x, y) / scale
+
+    steps = frame_idxs.to(embs.dtype)
+    if normalize_indices:
+        steps = steps / video_lens.to(embs.dtype).unsqueeze(-1)
+
+    if stochastic_matching:
+        n = num_cycles if num_cycles is not None else b * t
+        i, j, start = draw_cycles(b, t, n, generator, embs.device)
+        emb_i, emb_j = embs[i], embs[j]  # (N, T, D)
+        query = embs[i, start].unsqueeze(-2)  # (N, 1, D): each cycle's start frame
+        alpha = sim(query, emb_j).softmax(dim=-1)  # (N, 1, T)
+        logits = sim(alpha @ emb_j, emb_i).squeeze(-2)  # (N, T)
+        return LOSS_TYPES[loss_type](logits, steps[i], start, opts)
+
     i, j = torch.nonzero(~torch.eye(b, dtype=torch.bool, device=embs.device), as_tuple=True)
     emb_i, emb_j = embs[i], embs[j]  # (P, T, D), P = B(B-1) ordered pairs
-    alpha = (sim(emb_i, emb_j) / scale).softmax(dim=-1)
-    nearest = alpha @ emb_j
-    logits = sim(nearest, emb_i) / scale
-    return LOSS_TYPES[opts.loss_type](logits, steps[i], opts)
+    alpha = sim(emb_i, emb_j).softmax(dim=-1)
+    logits = sim(alpha @ emb_j, emb_i)  # (P, T, T): row r is the cycle starting at r
+    p = len(i)
+    # Flatten to P*T cycles: row r of pair k scores against steps[i_k] with label r.
+    row_steps = steps[i].unsqueeze(-2).expand(p, t, t).reshape(p * t, t)
+    labels = torch.arange(t, device=embs.device).repeat(p)
+    return LOSS_TYPES[loss_type](logits.reshape(p * t, t), row_steps, labels, opts)

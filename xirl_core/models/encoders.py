@@ -1,7 +1,9 @@
 """Image encoders phi: float frames (N, 3, H, W) in [0, 1] -> embeddings (N, D).
 
 ``ENCODERS`` maps a config name to a constructor taking plain keyword arguments
-(``xirl_core.train.factory.build_encoder`` is the one place that reads the config).
+(``xirl_core.train.factory.build_encoder`` is the one place that reads the config):
+``small_cnn`` (below, trained from scratch) and ``resnet18`` (``xirl_core.models.resnet``,
+torchvision parameter names, so an ImageNet checkpoint can be loaded into it).
 Every encoder has an ``embedding_dim`` attribute and uses BatchNorm: the trainer keeps
 it in training mode on the B*T frames of a batch, and embedding for the goal, the
 reward and evaluation switches it to eval mode (``xirl_core.models.embedder``).
@@ -13,6 +15,8 @@ from collections.abc import Callable
 
 import torch
 from torch import nn
+
+from xirl_core.models.resnet import ResNet18
 
 
 class SmallCNN(nn.Module):
@@ -52,4 +56,5 @@ class SmallCNN(nn.Module):
 # name -> constructor(embedding_dim=..., width=..., depth=...)
 ENCODERS: dict[str, Callable[..., nn.Module]] = {
     "small_cnn": SmallCNN,
+    "resnet18": ResNet18,
 }

@@ -60,6 +60,9 @@ def embed_goal(
     records = list_videos(root, "train", embodiments)
     if not records:
         raise DatasetError(f"no training videos of {embodiments} in {root / 'train'}")
+    checkpoint = rf.latest_checkpoint(run)
+    if checkpoint is None:
+        raise RewardError(f"{run} has no checkpoint yet: train it with `xirl pretrain`")
     embedder = rf.load_embedder(run, device)
     pairs = np.stack([_first_and_last(r, embedder.image_size) for r in records])
     first = embedder.embed(pairs[:, 0], batch_size)
@@ -82,8 +85,8 @@ def embed_goal(
         "embodiments": embodiments,
         "dataset": str(root.resolve()),
         "goal_file": GOAL_FILE,
-        "checkpoint": rf.CHECKPOINT_FILE,
-        "checkpoint_sha256": file_sha256(rf.checkpoint_path(run)),
+        "checkpoint": checkpoint.relative_to(run).as_posix(),
+        "checkpoint_sha256": file_sha256(checkpoint),
     }
     atomic_write_bytes(run / GOAL_FILE, npy_bytes(goal.cpu().numpy().astype(np.float32)))
     atomic_write_json(run / REWARD_FILE, info)

@@ -68,12 +68,12 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
         info = json.loads(path.read_text(encoding="utf-8"))
         goal = np.load(run / info.get("goal_file", GOAL_FILE), allow_pickle=False)
         expected = info["checkpoint_sha256"]
+        checkpoint = run / info["checkpoint"]
         scale, distance = float(info["distance_scale"]), str(info["distance"])
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise RewardError(
             f"unreadable reward of {run} ({exc}); redo it with `xirl embed-goal {run}`"
         ) from exc
-    checkpoint = run / info.get("checkpoint", rf.CHECKPOINT_FILE)
     actual = file_sha256(checkpoint) if checkpoint.is_file() else "(missing)"
     if actual != expected:
         raise RewardError(
@@ -82,4 +82,5 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
         )
     render = info.get("render_size")
     render_size = tuple(render) if isinstance(render, list) else render
-    return RewardModel(rf.load_embedder(run, device), goal, scale, distance, render_size)
+    embedder = rf.load_embedder(run, device, checkpoint)
+    return RewardModel(embedder, goal, scale, distance, render_size)

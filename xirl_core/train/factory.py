@@ -23,16 +23,41 @@ from xirl_core.data.augment import (
 )
 from xirl_core.losses.tcc import TCCOptions
 from xirl_core.models.encoders import ENCODERS
+from xirl_core.models.resnet import (
+    find_imagenet_checkpoint,
+    imagenet_search_dir,
+    load_imagenet_weights,
+)
 
 
 def build_encoder(model: ModelConfig) -> nn.Module:
-    return ENCODERS[model.encoder](
-        embedding_dim=model.embedding_dim, width=model.width, depth=model.depth
-    )
+    """The encoder with random weights (``width``/``depth`` None: the encoder's own)."""
+    sizes = {k: v for k, v in (("width", model.width), ("depth", model.depth)) if v is not None}
+    return ENCODERS[model.encoder](embedding_dim=model.embedding_dim, **sizes)
 
 
-def build_algorithm(config: PretrainConfig) -> Algorithm:
-    return ALGORITHMS[config.algo](options=TCCOptions(**config.loss.to_dict()))
+def initialise_encoder(encoder: nn.Module, model: ModelConfig) -> str:
+    """Load the weights ``model.init`` asks for; returns what the encoder started from.
+
+    ImageNet weights come only from a local file (``model.weights`` or the torch hub
+    cache): with none there, training starts from random weights and the returned text
+    says so, for the run's log and metadata.
+    """
+    if model.init == "random":
+        return "random"
+    path = find_imagenet_checkpoint(model.weights)
+    if path is None:
+        return (
+            "random (no ImageNet checkpoint: put torchvision's resnet18-*.pth in "
+            f"{imagenet_search_dir()} or pass model.weights)"
+        )
+    load_imagenet_weights(encoder, path)  # type: ignore[arg-type]
+    return f"imagenet ({path})"
+
+
+def build_algorithm(config: PretrainConfig, generator: torch.Generator | None = None) -> Algorithm:
+    """``generator`` feeds a stochastic loss's draws (the trainer checkpoints it)."""
+    return ALGORITHMS[config.algo](options=TCCOptions(**config.loss.to_dict()), generator=generator)
 
 
 def build_augment(augment: AugmentConfig) -> VideoAugment:

@@ -18,6 +18,7 @@ the logging cadence may change; ``RESUMABLE_FIELDS``).
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import platform
@@ -31,31 +32,42 @@ import numpy as np
 import torch
 
 from xirl_core import __version__
-from xirl_core.algos.base import Algorithm, VideoBatch
+from xirl_core.algos.base import Algorithm
 from xirl_core.config.base import settings_diff
 from xirl_core.config.pretrain import PretrainConfig
-from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
+from xirl_core.data.dataset import list_embodiments, list_videos
 from xirl_core.data.frame_cache import FrameCache
-from xirl_core.data.manifest import read_manifest
+from xirl_core.data.manifest import manifest_path, read_manifest
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.devices import resolve_device
 from xirl_core.errors import DatasetError, RunError
+from xirl_core.models.precision import FastEncoder, resolve_precision
 from xirl_core.train import run_folder as rf
-from xirl_core.train.batches import BatchSource, fixed_batches
+from xirl_core.train.batches import BatchSource
 from xirl_core.train.factory import (
     build_algorithm,
     build_augment,
     build_encoder,
     build_optimizer,
+    initialise_encoder,
 )
+from xirl_core.train.validation import Validator
+from xirl_core.versioning import code_version
 
 LogCallback = Callable[[dict[str, Any]], None]
+NoteCallback = Callable[[str], None]
 
 
-def pretrain(config: PretrainConfig, out_dir: Path, on_log: LogCallback | None = None) -> Path:
+def pretrain(
+    config: PretrainConfig,
+    out_dir: Path,
+    on_log: LogCallback | None = None,
+    on_note: NoteCallback | None = None,
+) -> Path:
     """Train (or resume) the run in ``out_dir``; returns ``out_dir``.
 
-    ``on_log`` receives every metrics record as it is written.
+    ``on_log`` receives every metrics record as it is written; ``on_note`` one-line
+    facts worth telling the user (the weights it started from, a resume).
     """
     run = Path(out_dir)
     _claim_folder(run, config)
@@ -63,7 +75,7 @@ def pretrain(config: PretrainConfig, out_dir: Path, on_log: LogCallback | None =
     previous_threads = torch.get_num_threads()
     torch.set_num_threads(threads)
     try:
-        _Trainer(config, run, on_log).run()
+        _Trainer(config, run, on_log, on_note).run()
     finally:
         torch.set_num_threads(previous_threads)
     return run
@@ -112,33 +124,54 @@ def _claim_folder(run: Path, config: PretrainConfig) -> None:
 
 
 class _Trainer:
-    def __init__(self, config: PretrainConfig, run: Path, on_log: LogCallback | None) -> None:
+    def __init__(
+        self,
+        config: PretrainConfig,
+        run: Path,
+        on_log: LogCallback | None,
+        on_note: NoteCallback | None,
+    ) -> None:
         self.config = config
         self.run_dir = run
         self.on_log = on_log
+        self.on_note = on_note or (lambda _text: None)
         self.device = resolve_device(config.train.device)
+        self.precision = resolve_precision(config.train.precision, self.device)
         self.embodiments = training_embodiments(config)
-        self.algo: Algorithm = build_algorithm(config)
+        # The loss's own draws (stochastic matching), apart from the batches' generators.
+        loss_seed = np.random.SeedSequence([config.train.seed, 2]).generate_state(1)[0]
+        self.loss_gen = torch.Generator().manual_seed(int(loss_seed))
+        self.algo: Algorithm = build_algorithm(config, generator=self.loss_gen)
         self.sampler = make_frame_sampler(self.algo.frame_sampler)
         with torch.random.fork_rng(devices=[]):  # the caller's global RNG stays untouched
             torch.manual_seed(config.train.seed)
-            self.encoder = build_encoder(config.model).to(self.device)
+            self.encoder = build_encoder(config.model)
+        self.encoder.to(self.device)
+        self.forward = FastEncoder(self.encoder, self.precision, config.train.channels_last)
         self.optimizer = build_optimizer(self.encoder.parameters(), config.optim)
         self.source: BatchSource | None = None
-        self.valid: list[VideoBatch] = []
+        self.validator: Validator | None = None
         self.iteration = 0
         self.elapsed = 0.0
-        try:  # a resumed run keeps the time it was first started
-            self.started_at = rf.load_metadata(run)["started_at"]
+        self.init_weights = "random"
+        self.board = _board(run / rf.TENSORBOARD_DIR) if config.train.tensorboard else None
+        try:  # a resumed run keeps the time it was first started and its initial weights
+            previous = rf.load_metadata(run)
+            self.started_at = previous["started_at"]
+            self.init_weights = previous.get("init_weights", self.init_weights)
         except (RunError, KeyError):
             self.started_at = _now()
 
     def run(self) -> None:
         cfg = self.config
-        resumed = rf.checkpoint_path(self.run_dir).is_file()
-        state = rf.load_checkpoint(self.run_dir, self.device) if resumed else None
+        checkpoint = rf.latest_checkpoint(self.run_dir)
+        state = rf.load_checkpoint(self.run_dir, self.device) if checkpoint else None
         if state is not None:
             self._restore(state)
+            self.on_note(f"resuming {self.run_dir} at iteration {self.iteration}")
+        else:
+            self.init_weights = initialise_encoder(self.encoder, cfg.model)
+            self.on_note(f"encoder {cfg.model.encoder}: {self.init_weights} weights")
         if self.iteration > cfg.train.max_iters:
             raise RunError(
                 f"{self.run_dir} is at iteration {self.iteration}, past max_iters "
@@ -166,26 +199,31 @@ class _Trainer:
             )
             if state is not None and "batches" in state["rng"]:
                 self.source.load_state_dict(state["rng"]["batches"])
-        self.valid = self._valid_batches()
+        self.validator = Validator(cfg, self.embodiments, self.sampler, self.device)
         self._write_metadata("running")
-        if self.iteration == 0 and self.valid:
-            self._log({"iter": 0, "valid/loss": self._evaluate()})
+        if self.iteration == 0 and self.validator.active:
+            self._log({"iter": 0, **self._evaluate()})
         if self.source is not None:
             self._loop(self.source)
         if self.iteration > start or state is None:  # an unchanged checkpoint keeps its bytes
             self._save()
         self._write_metadata("finished")
+        if self.board is not None:
+            self.board.close()
 
     def _loop(self, source: BatchSource) -> None:
         train = self.config.train
         losses: list[float] = []
         frames: list[int] = []
+        data_time = 0.0
         tick = time.perf_counter()
         window_start = self.elapsed
         self.encoder.train()
         while self.iteration < train.max_iters:
             batch = source.next(self.device)
-            loss = self.algo.compute_loss(self.encoder, batch)["loss"]
+            fetched = time.perf_counter()
+            data_time += fetched - tick
+            loss = self.algo.compute_loss(self.forward, batch)["loss"]
             if not math.isfinite(loss.item()):
                 raise RunError(
                     f"loss became {loss.item()} at iteration {self.iteration + 1} of "
@@ -202,65 +240,46 @@ class _Trainer:
             tick = now
             last = self.iteration == train.max_iters
             if self.iteration % train.log_every == 0 or last:
+                window = self.elapsed - window_start
                 self._log(
                     {
                         "iter": self.iteration,
                         "train/loss": float(np.mean(losses)),
                         "train/frames_per_video": float(np.mean(frames)),
-                        "train/s_per_iter": round((self.elapsed - window_start) / len(losses), 5),
+                        "train/s_per_iter": round(window / len(losses), 5),
+                        "train/data_share": round(data_time / window, 4) if window else 0.0,
                         "time_s": round(self.elapsed, 3),
                     }
                 )
-                losses, frames = [], []
+                losses, frames, data_time = [], [], 0.0
                 window_start = self.elapsed
-            if self.valid and (self.iteration % train.eval_every == 0 or last):
-                self._log({"iter": self.iteration, "valid/loss": self._evaluate()})
+            if self.validator.active and (self.iteration % train.eval_every == 0 or last):
+                self._log({"iter": self.iteration, **self._evaluate()})
                 self.encoder.train()
             if self.iteration % train.checkpoint_every == 0 and not last:
                 self._save()
             tick = time.perf_counter()  # logging, evaluation and saving are not timed
 
-    @torch.no_grad()
-    def _evaluate(self) -> float:
-        self.encoder.eval()
-        values = [self.algo.compute_loss(self.encoder, b)["loss"].item() for b in self.valid]
-        return float(np.mean(values))
-
-    def _valid_batches(self) -> list[VideoBatch]:
-        cfg = self.config
-        if cfg.train.eval_batches == 0 or "valid" not in list_splits(cfg.data.root):
-            return []
-        present = set(list_embodiments(cfg.data.root, "valid"))
-        embodiments = [e for e in self.embodiments if e in present]
-        if not embodiments:
-            return []
-        cache = FrameCache.load(
-            cfg.data.root,
-            "valid",
-            embodiments,
-            cfg.data.image_size,
-            cfg.data.cache_dir,
-            workers=cfg.data.load_workers,
-        )
-        if len(cache) < 2:
-            return []
-        return fixed_batches(
-            cache,
-            self.sampler,
-            cfg.data.videos_per_batch,
-            cfg.data.frames_per_video,
-            cfg.train.eval_batches,
-            cfg.train.seed,
-            self.device,
-        )
+    def _evaluate(self) -> dict[str, float]:
+        """Validation figures; seeded on their own, so they draw nothing from training's
+        generators (an evaluation never changes what training does next)."""
+        assert self.validator is not None
+        eval_algo = build_algorithm(self.config)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(self.config.train.seed)
+            return self.validator.evaluate(eval_algo, self.forward)
 
     def _log(self, record: dict[str, Any]) -> None:
         rf.append_metrics(self.run_dir, record)
+        if self.board is not None:
+            for key, value in record.items():
+                if key != "iter" and isinstance(value, int | float):
+                    self.board.add_scalar(key, value, record["iter"])
         if self.on_log is not None:
             self.on_log(record)
 
     def _save(self) -> None:
-        rng: dict[str, Any] = {}
+        rng: dict[str, Any] = {"loss": self.loss_gen.get_state()}
         if self.source is not None:
             rng["batches"] = self.source.state_dict()
         rf.save_checkpoint(
@@ -272,6 +291,7 @@ class _Trainer:
                 "elapsed_s": self.elapsed,
                 "rng": rng,
             },
+            keep=self.config.train.keep_checkpoints,
         )
 
     def _restore(self, state: dict[str, Any]) -> None:
@@ -282,8 +302,11 @@ class _Trainer:
             self.elapsed = float(state["elapsed_s"])
         except (KeyError, RuntimeError, ValueError) as exc:
             raise RunError(f"checkpoint of {self.run_dir} does not fit its config: {exc}") from exc
-        if self.iteration > 0 and "batches" not in state.get("rng", {}):
+        rng = state.get("rng", {})
+        if self.iteration > 0 and "batches" not in rng:
             raise RunError(f"checkpoint of {self.run_dir} lacks its batch generator state")
+        if "loss" in rng:
+            self.loss_gen.set_state(rng["loss"])
 
     def _write_metadata(self, status: str) -> None:
         cfg = self.config
@@ -294,15 +317,19 @@ class _Trainer:
             self.run_dir,
             {
                 "algo": cfg.algo,
+                "preset": cfg.preset,
                 "status": status,
                 "untrained": cfg.train.max_iters == 0,
                 "embodiments": self.embodiments,
                 "holdout": cfg.data.holdout,
                 "dataset": str(Path(cfg.data.root).resolve()),
+                "dataset_manifest_sha256": _manifest_hash(cfg.data.root),
                 "dataset_image_size": (manifest or {}).get("settings", {}).get("image_size"),
                 "train_videos": counts,
-                "valid_batches": len(self.valid),
                 "image_size": cfg.data.image_size,
+                "encoder": cfg.model.encoder,
+                "init_weights": self.init_weights,
+                "precision": self.precision,
                 "iterations": self.iteration,
                 "device": str(self.device),
                 "num_threads": torch.get_num_threads(),
@@ -311,12 +338,28 @@ class _Trainer:
                 "updated_at": _now(),
                 "versions": {
                     "xirl": __version__,
+                    "code": code_version(),
                     "torch": torch.__version__,
                     "numpy": np.__version__,
                     "python": platform.python_version(),
                 },
             },
         )
+
+
+def _manifest_hash(root: Path) -> str | None:
+    """sha256 of dataset.json: which exact dataset (settings and demos) was used."""
+    path = manifest_path(root)
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+
+
+def _board(folder: Path) -> Any:
+    """A TensorBoard writer when tensorboard is installed (an optional extra), else None."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        return None
+    return SummaryWriter(str(folder))
 
 
 def _now() -> str:

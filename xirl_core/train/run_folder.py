@@ -3,8 +3,10 @@
     {run}/config.yaml          the resolved PretrainConfig (reloads equal)
     {run}/metadata.json        what was trained on, versions, device, wall clock, status
     {run}/metrics.jsonl        one JSON record per log / eval step ({"iter": n, ...})
-    {run}/checkpoints/latest.pt  model, optimiser, iteration, RNG states (torch, no pickle
-                               of objects: loaded with weights_only=True)
+    {run}/checkpoints/iter_{n:07d}.pt  model, optimiser, iteration, RNG states (torch, no
+                               pickle of objects: loaded with weights_only=True); the
+                               newest ``keep_checkpoints`` are kept, the last is "latest"
+    {run}/tensorboard/         event files, when tensorboard is installed
     {run}/goal.npy, reward.json  written by embed_goal (xirl_core.reward)
 
 Every file is written atomically, so a run killed at any moment leaves a folder that
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -30,11 +33,23 @@ CONFIG_FILE = "config.yaml"
 METADATA_FILE = "metadata.json"
 METRICS_FILE = "metrics.jsonl"
 CHECKPOINT_DIR = "checkpoints"
-CHECKPOINT_FILE = f"{CHECKPOINT_DIR}/latest.pt"
+TENSORBOARD_DIR = "tensorboard"
+CHECKPOINT_PATTERN = re.compile(r"iter_(\d+)\.pt")
 
 
-def checkpoint_path(run_dir: Path) -> Path:
-    return Path(run_dir) / CHECKPOINT_FILE
+def list_checkpoints(run_dir: Path) -> list[Path]:
+    """The run's checkpoints, oldest first (by the iteration in the name)."""
+    folder = Path(run_dir) / CHECKPOINT_DIR
+    if not folder.is_dir():
+        return []
+    found = [(m, p) for p in folder.iterdir() if (m := CHECKPOINT_PATTERN.fullmatch(p.name))]
+    return [p for m, p in sorted(found, key=lambda item: int(item[0].group(1)))]
+
+
+def latest_checkpoint(run_dir: Path) -> Path | None:
+    """The newest checkpoint: the one a resume continues from and the reward uses."""
+    found = list_checkpoints(run_dir)
+    return found[-1] if found else None
 
 
 def load_config(run_dir: Path) -> PretrainConfig:
@@ -58,19 +73,30 @@ def write_metadata(run_dir: Path, metadata: dict[str, Any]) -> None:
     atomic_write_json(Path(run_dir) / METADATA_FILE, metadata)
 
 
-def save_checkpoint(run_dir: Path, state: dict[str, Any]) -> None:
-    """``state`` holds tensors, numbers, strings, lists and dicts only."""
+def save_checkpoint(run_dir: Path, state: dict[str, Any], keep: int = 1) -> Path:
+    """Write the checkpoint of ``state["iteration"]``, then drop all but the newest
+    ``keep``. ``state`` holds tensors, numbers, strings, lists and dicts only.
+
+    The new file is complete (renamed into place) before any old one goes, so a run
+    killed at any moment has a checkpoint to resume from.
+    """
     buf = io.BytesIO()
     torch.save(state, buf)
-    path = checkpoint_path(run_dir)
+    path = Path(run_dir) / CHECKPOINT_DIR / f"iter_{int(state['iteration']):07d}.pt"
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(path, buf.getvalue())
+    for old in list_checkpoints(run_dir)[:-keep]:
+        old.unlink(missing_ok=True)
+    return path
 
 
-def load_checkpoint(run_dir: Path, device: str | torch.device = "cpu") -> dict[str, Any]:
-    path = checkpoint_path(run_dir)
-    if not path.is_file():
-        raise RunError(f"no checkpoint {CHECKPOINT_FILE} in {run_dir} (run `xirl pretrain`)")
+def load_checkpoint(
+    run_dir: Path, device: str | torch.device = "cpu", path: Path | None = None
+) -> dict[str, Any]:
+    """The state of checkpoint ``path`` (default: the latest)."""
+    path = latest_checkpoint(run_dir) if path is None else Path(path)
+    if path is None:
+        raise RunError(f"no checkpoint in {Path(run_dir) / CHECKPOINT_DIR} (run `xirl pretrain`)")
     try:
         return torch.load(path, map_location=device, weights_only=True)
     except Exception as exc:  # torch raises several types for corrupt files
@@ -95,10 +121,13 @@ def append_metrics(run_dir: Path, record: dict[str, Any]) -> None:
         f.flush()
 
 
-def load_embedder(run_dir: Path, device: str | torch.device = "cpu") -> Embedder:
-    """The run's encoder with its trained weights, in eval mode, at its input size."""
+def load_embedder(
+    run_dir: Path, device: str | torch.device = "cpu", checkpoint: Path | None = None
+) -> Embedder:
+    """The run's encoder with the weights of ``checkpoint`` (default: the latest), in
+    eval mode, at its input size."""
     config = load_config(run_dir)
-    state = load_checkpoint(run_dir, device="cpu")
+    state = load_checkpoint(run_dir, device="cpu", path=checkpoint)
     encoder = build_encoder(config.model)
     try:
         encoder.load_state_dict(state["model"])

@@ -1,0 +1,117 @@
+"""Building a command's config from layers: preset, then YAML file, then ``--set``, then flags.
+
+Every command that trains something (``xirl pretrain``, ``xirl train-rl``) resolves its
+settings the same way, so a researcher learns one rule: later layers win, a key is a
+dotted path into the model (``loss.temperature``), and the result is validated once,
+as a whole, so an error names the key, the value and what is allowed. Layers are plain
+nested dicts until the end; nothing is validated half-way.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any, TypeVar, get_args
+
+import yaml
+from pydantic import BaseModel
+
+from xirl_core.errors import XirlError
+
+M = TypeVar("M", bound=BaseModel)
+
+
+def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """``over`` on top of ``base``; nested mappings merge, anything else replaces."""
+    out = copy.deepcopy(dict(base))
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def parse_set(item: str) -> tuple[list[str], Any]:
+    """``"a.b=value"`` -> (["a", "b"], value parsed as YAML: 3 -> int, [1, 2] -> list)."""
+    key, sep, raw = item.partition("=")
+    path = [part.strip() for part in key.split(".")]
+    if not sep or not all(path):
+        raise XirlError(f"--set expects key=value with a dotted key (a.b=1), got {item!r}")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError:
+        value = raw  # not YAML: keep the text as it was typed
+    return path, value
+
+
+def check_path(model: type[BaseModel], path: list[str]) -> None:
+    """Refuse a dotted key that names no field, listing the fields at that level."""
+    current: type[BaseModel] | None = model
+    for depth, name in enumerate(path):
+        if current is None:
+            parent = ".".join(path[:depth])
+            raise XirlError(f"unknown setting {'.'.join(path)!r}: {parent} has no sub-keys")
+        fields = current.model_fields
+        if name not in fields:
+            where = ".".join(path[:depth]) or "the top level"
+            raise XirlError(
+                f"unknown setting {'.'.join(path)!r}; keys at {where}: {', '.join(fields)}"
+            )
+        current = _sub_model(fields[name].annotation)
+
+
+def _sub_model(annotation: Any) -> type[BaseModel] | None:
+    """The model a field holds (also inside ``X | None``), or None for a plain value."""
+    for candidate in (annotation, *get_args(annotation)):
+        if isinstance(candidate, type) and issubclass(candidate, BaseModel):
+            return candidate
+    return None
+
+
+def apply_sets(model: type[BaseModel], data: Mapping[str, Any], sets: Iterable[str]) -> dict:
+    """``data`` with each ``key=value`` of ``sets`` written at its dotted path."""
+    out = copy.deepcopy(dict(data))
+    for item in sets:
+        path, value = parse_set(item)
+        check_path(model, path)
+        node = out
+        for name in path[:-1]:
+            if not isinstance(node.get(name), dict):
+                node[name] = {}
+            node = node[name]
+        node[path[-1]] = value
+    return out
+
+
+def read_yaml_layer(path: Path) -> dict[str, Any]:
+    """A YAML config file as a nested dict (partial files are fine: they are a layer)."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise XirlError(f"config file not found: {path}") from None
+    except (OSError, yaml.YAMLError) as exc:
+        raise XirlError(f"cannot read config {path}: {' '.join(str(exc).split())}") from exc
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise XirlError(f"config {path} must be a mapping of settings, got {type(data).__name__}")
+    return data
+
+
+def resolve_layers(
+    model: type[M],
+    *layers: Mapping[str, Any],
+    sets: Iterable[str] = (),
+) -> M:
+    """Merge ``layers`` in order (later wins), apply ``sets`` on top, validate once.
+
+    Commands pass preset, config file and their shorthand flags as layers, so
+    ``--set`` is the last word: it is the most specific thing a user can type.
+    """
+    merged: dict[str, Any] = {}
+    for layer in layers:
+        merged = deep_merge(merged, layer)
+    return model.model_validate(apply_sets(model, merged, sets))
