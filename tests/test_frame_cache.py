@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
+from conftest import make_dataset
 
 import xirl_core.data.dataset as dataset_mod
+from xirl_core.data import frames as codec
 from xirl_core.data import list_videos
 from xirl_core.data.frame_cache import FrameCache, cache_key
 from xirl_core.errors import DatasetError
@@ -60,7 +64,7 @@ def test_persisted_cache_skips_decoding_and_is_keyed_by_size(tiny_dataset, tmp_p
 
 def test_stale_cache_file_is_redone(tiny_dataset, tmp_path):
     FrameCache.load(tiny_dataset, "train", ["gripper"], 16, cache_dir=tmp_path)
-    path = tmp_path / cache_key(tiny_dataset, 16) / "train" / "gripper" / "0.npy"
+    (path,) = (tmp_path / cache_key(tiny_dataset, 16) / "train" / "gripper").glob("0-*.npy")
     np.save(path, np.zeros((2, 16, 16, 3), np.uint8))  # wrong frame count
     cache = FrameCache.load(tiny_dataset, "train", ["gripper"], 16, cache_dir=tmp_path)
     assert cache[0].num_frames == list_videos(tiny_dataset, "train", ["gripper"])[0].num_frames
@@ -69,3 +73,17 @@ def test_stale_cache_file_is_redone(tiny_dataset, tmp_path):
         FrameCache.load(tiny_dataset, "train", ["gripper"], 16, cache_dir=tmp_path)[0].num_frames
         > 2
     )
+
+
+def test_a_video_changed_in_place_is_decoded_again(tmp_path):
+    root = make_dataset(tmp_path / "data", embodiments=("gripper",), train=2, valid=0)
+    cache_dir = tmp_path / "cache"
+    before = FrameCache.load(root, "train", None, 16, cache_dir=cache_dir)
+    frame = root / "train" / "gripper" / "0" / "0.png"
+    codec.write_png(frame, np.full((24, 24, 3), 255, np.uint8))  # an edited first frame
+    os.utime(frame, ns=(frame.stat().st_atime_ns, frame.stat().st_mtime_ns + 10**9))
+    after = FrameCache.load(root, "train", None, 16, cache_dir=cache_dir)
+    assert (after[0].frames[0] == 255).all() and not (before[0].frames[0] == 255).all()
+    assert np.array_equal(after[1].frames, before[1].frames)
+    # the stale file of the old source is gone: one cached file per video
+    assert len(list((cache_dir / cache_key(root, 16) / "train" / "gripper").glob("0-*.npy"))) == 1

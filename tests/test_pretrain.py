@@ -292,3 +292,31 @@ def test_a_diverging_loss_stops_the_run_with_a_hint(tiny_dataset, tmp_path, monk
     monkeypatch.setattr(TCC, "_loss", lambda self, embs, batch: embs.sum() * float("nan"))
     with pytest.raises(RunError, match="loss became nan at iteration 1 .* lower optim.lr"):
         pretrain(tiny_config(tiny_dataset), tmp_path / "run")
+
+
+def test_metrics_also_go_to_tensorboard_when_it_is_installed(tiny_dataset, tmp_path, monkeypatch):
+    import types
+
+    scalars = []
+
+    class FakeWriter:
+        def __init__(self, folder):
+            self.folder = folder
+
+        def add_scalar(self, key, value, step):
+            scalars.append((key, value, step))
+
+        def close(self):
+            scalars.append(("closed", None, None))
+
+    fake = types.ModuleType("torch.utils.tensorboard")
+    fake.SummaryWriter = FakeWriter
+    monkeypatch.setitem(sys.modules, "torch.utils.tensorboard", fake)
+    pretrain(tiny_config(tiny_dataset, eval_videos=0), tmp_path / "run")
+    keys = {k for k, _, _ in scalars}
+    assert {"train/loss", "valid/loss", "closed"} <= keys and "iter" not in keys
+    assert ("train/loss", 2) in {(k, s) for k, _, s in scalars}
+    off = tiny_config(tiny_dataset, eval_videos=0, tensorboard=False)
+    scalars.clear()
+    pretrain(off, tmp_path / "quiet")
+    assert scalars == []

@@ -33,12 +33,19 @@ def flag_name(loc: tuple[Any, ...]) -> str:
     return head + "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc[1:])
 
 
-def describe_validation_error(exc: ValidationError) -> str:
-    """One line naming each bad flag, the value given and what is allowed."""
+def setting_name(loc: tuple[Any, ...]) -> str:
+    """The dotted key of a nested setting, as ``--set`` takes it: loss.temperature."""
+    return ".".join(str(p) for p in loc) or "settings"
+
+
+def describe_validation_error(exc: ValidationError, as_settings: bool = False) -> str:
+    """One line naming each bad flag (or, ``as_settings``, dotted setting key), the value
+    given and what is allowed."""
     parts = []
     for err in exc.errors(include_url=False):
         msg = str(err["msg"]).removeprefix("Value error, ")
-        name = flag_name(tuple(err.get("loc", ())))
+        loc = tuple(err.get("loc", ()))
+        name = setting_name(loc) if as_settings else flag_name(loc)
         if err["type"] == "missing":
             parts.append(f"{name} is required")
         else:
@@ -47,11 +54,15 @@ def describe_validation_error(exc: ValidationError) -> str:
 
 
 @contextlib.contextmanager
-def user_errors() -> Iterator[None]:
-    """Report pydantic validation errors and xirl/xmagical input errors as one line."""
+def user_errors(as_settings: bool = False) -> Iterator[None]:
+    """Report pydantic validation errors and xirl/xmagical input errors as one line.
+
+    ``as_settings``: name bad values by their dotted key (commands whose config is
+    layered from presets, files and ``--set``, where a key may have no flag of its own).
+    """
     try:
         yield
     except ValidationError as exc:
-        fail(describe_validation_error(exc))
+        fail(describe_validation_error(exc, as_settings))
     except (XirlError, XMagicalError) as exc:
         fail(str(exc))

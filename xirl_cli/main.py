@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from xirl_cli.commands import collect, visualize
+from xirl_cli.commands import collect, pretrain, visualize
 from xirl_core import __version__
 
 app = typer.Typer(
@@ -34,6 +34,7 @@ def main(
 
 
 app.command("collect")(collect.collect)
+app.command("pretrain")(pretrain.pretrain)
 app.add_typer(visualize.app, name="visualize")
 
 

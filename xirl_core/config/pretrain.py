@@ -24,6 +24,7 @@ from xirl_core.config.fields import (
     Seed,
     canonical_name,
 )
+from xirl_core.errors import XirlError
 
 PRESETS: tuple[str, ...] = ("paper", "cpu")
 
@@ -92,12 +93,22 @@ class PretrainDataConfig(XirlConfig):
         "shorter; spec: 40).",
     )
     videos_per_batch: int = Field(4, ge=2, description="B, videos per batch (spec: 4).")
+    cache: bool = Field(
+        True,
+        description="Keep decoded, resized frames on disk as .npy, so later runs skip "
+        "decoding (rebuilt when a video changes).",
+    )
     cache_dir: Path | None = Field(
-        None,
-        description="Folder keeping decoded, resized frames as .npy so reruns skip PNG "
-        "decoding (default: decode into memory each run).",
+        None, description="Where the frame cache lives (default: {root}/.cache)."
     )
     load_workers: int = Field(2, ge=1, le=64, description="Threads decoding frames at start.")
+
+    @property
+    def frame_cache_dir(self) -> Path | None:
+        """The folder ``FrameCache`` keeps frames in; None: decode into memory only."""
+        if not self.cache:
+            return None
+        return self.cache_dir if self.cache_dir is not None else Path(self.root) / ".cache"
 
     @model_validator(mode="after")
     def _holdout_not_trained(self) -> PretrainDataConfig:
@@ -210,7 +221,7 @@ class TrainConfig(XirlConfig):
     """How long, where, and how often to log, evaluate and checkpoint."""
 
     max_iters: int = Field(
-        1000, ge=0, description="Training iterations in total (a resumed run continues to it)."
+        3000, ge=0, description="Training iterations in total (a resumed run continues to it)."
     )
     seed: Seed = Field(1, description="Seeds the encoder's init, the batches and the augments.")
     device: Literal["auto", "cpu", "cuda"] = Field(
@@ -220,12 +231,12 @@ class TrainConfig(XirlConfig):
         None, ge=1, le=1024, description="torch CPU threads (default: all cores)."
     )
     log_every: int = Field(10, ge=1, description="Iterations between train/loss records.")
-    eval_every: int = Field(100, ge=1, description="Iterations between valid/loss records.")
+    eval_every: int = Field(250, ge=1, description="Iterations between valid/loss records.")
     eval_batches: int = Field(
         4, ge=0, le=1000, description="Fixed valid batches averaged into valid/loss (0: none)."
     )
     checkpoint_every: int = Field(
-        100, ge=1, description="Iterations between checkpoints (and one at the end)."
+        250, ge=1, description="Iterations between checkpoints (and one at the end)."
     )
     keep_checkpoints: int = Field(
         3, ge=1, le=1000, description="Checkpoints kept (the newest; each names its iteration)."
@@ -265,6 +276,7 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
         "train.tensorboard",
         "preset",
         "data.load_workers",
+        "data.cache",
         "data.cache_dir",
     }
 )
@@ -329,5 +341,8 @@ def default_preset() -> str:
 
 def pretrain_preset(name: str) -> dict[str, Any]:
     """The layer of preset ``name`` (with ``preset`` itself recorded in it)."""
-    name = _preset(name)
+    try:
+        name = _preset(name)
+    except ValueError as exc:
+        raise XirlError(str(exc)) from None
     return {**PRETRAIN_PRESETS[name], "preset": name}

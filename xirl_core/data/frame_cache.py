@@ -10,8 +10,10 @@ With ``cache_dir`` the resized frames are also written as one ``.npy`` per video
 (atomically), so a rerun skips decoding; they are then opened memory-mapped, which
 keeps a large dataset out of RAM until its pages are read. The folder is keyed by the
 image size and by the dataset's generator settings (``dataset.json``), so a dataset
-regenerated with other settings, or another size, never reads stale frames; a cached
-file whose frame count differs from the dataset's is redone.
+regenerated with other settings, or another size, never reads stale frames; each file's
+name also carries a signature of its source files (names, sizes, modification times),
+so a video replaced or edited in place is decoded again, and a cached file whose frame
+count differs from the dataset's is redone.
 """
 
 from __future__ import annotations
@@ -133,7 +135,8 @@ def _load_video(record: VideoRecord, size: int, folder: Path | None) -> CachedVi
 def _cached_frames(record: VideoRecord, size: int, folder: Path | None) -> np.ndarray:
     if folder is None:
         return resize_frames(record.load_frames(), size)
-    path = folder / record.split / record.embodiment / f"{record.video_id}.npy"
+    parent = folder / record.split / record.embodiment
+    path = parent / f"{record.video_id}-{source_signature(record)}.npy"
     if path.is_file():
         try:
             frames = np.load(path, mmap_mode="r", allow_pickle=False)
@@ -142,9 +145,25 @@ def _cached_frames(record: VideoRecord, size: int, folder: Path | None) -> np.nd
         if frames is not None and _shape_matches(frames.shape, record, size):
             return frames
     frames = resize_frames(record.load_frames(), size)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    parent.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(path, npy_bytes(frames))
+    for stale in parent.glob(f"{record.video_id}-*.npy"):  # frames of an older source
+        if stale != path:
+            stale.unlink(missing_ok=True)
     return frames
+
+
+def source_signature(record: VideoRecord) -> str:
+    """A short hash of the video's source files' names, sizes and modification times."""
+    files = (record.path,) if record.kind == "file" else record.frame_files
+    digest = hashlib.sha256()
+    for f in files:
+        try:
+            st = f.stat()
+        except OSError as exc:
+            raise DatasetError(f"cannot read {f}: {exc.strerror or exc}") from exc
+        digest.update(f"{f.name}:{st.st_size}:{st.st_mtime_ns};".encode())
+    return digest.hexdigest()[:12]
 
 
 def _shape_matches(shape: Sequence[int], record: VideoRecord, size: int) -> bool:

@@ -42,6 +42,7 @@ from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.devices import resolve_device
 from xirl_core.errors import DatasetError, RunError
 from xirl_core.models.precision import FastEncoder, resolve_precision
+from xirl_core.models.resnet import find_imagenet_checkpoint
 from xirl_core.train import run_folder as rf
 from xirl_core.train.batches import BatchSource
 from xirl_core.train.factory import (
@@ -70,6 +71,7 @@ def pretrain(
     facts worth telling the user (the weights it started from, a resume).
     """
     run = Path(out_dir)
+    _preflight(config)
     _claim_folder(run, config)
     threads = config.train.num_threads or len(os.sched_getaffinity(0))
     previous_threads = torch.get_num_threads()
@@ -106,6 +108,16 @@ def training_embodiments(config: PretrainConfig) -> list[str]:
 
 
 # -- internals -------------------------------------------------------------------------
+def _preflight(config: PretrainConfig) -> None:
+    """The checks a bad input fails, before anything is written to the run folder."""
+    resolve_device(config.train.device)
+    embodiments = training_embodiments(config)
+    if not list_videos(config.data.root, "train", embodiments):
+        raise DatasetError(f"no training videos of {embodiments} in {config.data.root}")
+    if config.model.init == "imagenet" and config.model.weights is not None:
+        find_imagenet_checkpoint(config.model.weights)
+
+
 def _claim_folder(run: Path, config: PretrainConfig) -> None:
     """Refuse a folder holding another run; write (or update) config.yaml."""
     path = run / rf.CONFIG_FILE
@@ -186,7 +198,7 @@ class _Trainer:
                 "train",
                 self.embodiments,
                 data.image_size,
-                data.cache_dir,
+                data.frame_cache_dir,
                 workers=data.load_workers,
             )
             self.source = BatchSource(

@@ -54,7 +54,12 @@ class Validator:
             return
         present = list_embodiments(cfg.root, "valid")
         cache = FrameCache.load(
-            cfg.root, "valid", present, cfg.image_size, cfg.cache_dir, workers=cfg.load_workers
+            cfg.root,
+            "valid",
+            present,
+            cfg.image_size,
+            cfg.frame_cache_dir,
+            workers=cfg.load_workers,
         )
 
         def batches(indices: list[int]) -> list[VideoBatch]:
@@ -108,7 +113,7 @@ class Validator:
 
     def _embed(self, encoder: nn.Module, frames: np.ndarray) -> np.ndarray:
         chunks = [
-            encoder(frames_to_tensor(torch.from_numpy(np.ascontiguousarray(part))).to(self.device))
+            encoder(frames_to_tensor(torch.from_numpy(np.array(part))).to(self.device))
             for part in (frames[i : i + EMBED_CHUNK] for i in range(0, len(frames), EMBED_CHUNK))
         ]
         return torch.cat(chunks).float().cpu().numpy()

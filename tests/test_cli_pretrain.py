@@ -1,0 +1,140 @@
+"""``xirl pretrain`` from the command line: layered settings, default run folders,
+resuming, and one-line errors that leave nothing behind."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+import yaml
+from conftest import moving_square
+from typer.testing import CliRunner
+
+from xirl_cli.main import app
+from xirl_core.config.pretrain import PretrainConfig
+from xirl_core.data import frames as codec
+from xirl_core.train import run_folder as rf
+
+# A tiny, fast setting on top of whatever preset a test picks.
+TINY = [
+    "--set", "data.image_size=16",
+    "--set", "data.frames_per_video=4",
+    "--set", "data.videos_per_batch=2",
+    "--set", "data.load_workers=1",
+    "--set", "train.eval_every=2",
+    "--set", "train.log_every=1",
+    "--set", "train.eval_batches=1",
+    "--set", "train.num_threads=1",
+    "--max-iters", "2",
+]  # fmt: skip
+
+
+def run(*args: str):
+    return CliRunner().invoke(app, ["pretrain", *args])
+
+
+@pytest.fixture(autouse=True)
+def _restore_threads():
+    before = torch.get_num_threads()
+    yield
+    torch.set_num_threads(before)
+
+
+def test_holdout_run_with_default_folder_and_summary(tiny_dataset, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = run("--data", str(tiny_dataset), "--holdout", "gripper", *TINY)
+    assert result.exit_code == 0, result.output
+    folder = tmp_path / "runs" / "pretrain" / "tcc-holdout-gripper"
+    config = PretrainConfig.load_yaml(folder / "config.yaml")
+    assert config.preset == "cpu" and config.data.holdout == "gripper"  # no GPU here
+    assert config.data.image_size == 16 and config.train.max_iters == 2
+    meta = json.loads((folder / "metadata.json").read_text())
+    assert meta["embodiments"] == ["longstick"] and meta["preset"] == "cpu"
+    assert "run folder: runs/pretrain/tcc-holdout-gripper" in result.stdout
+    row = next(line for line in result.stdout.splitlines() if "(held out)" in line)
+    assert row.split()[0] == "gripper" and len(row.split()) == 6  # loss, tau, tau cross
+    assert "encoder small_cnn: random weights" in result.stderr
+
+
+def test_same_embodiment_folder_name_and_config_file(tiny_dataset, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.yaml").write_text(yaml.safe_dump({"loss": {"temperature": 0.5}}))
+    result = run(
+        "--data", str(tiny_dataset), "--embodiments", "longstick", "--config", "mine.yaml", *TINY
+    )
+    assert result.exit_code == 0, result.output
+    folder = tmp_path / "runs" / "pretrain" / "tcc-same-longstick"
+    config = PretrainConfig.load_yaml(folder / "config.yaml")
+    assert config.loss.temperature == 0.5 and config.data.embodiments == ["longstick"]
+
+
+def test_paper_preset_resnet_without_imagenet_weights_says_so(tiny_dataset, tmp_path, monkeypatch):
+    monkeypatch.setattr(torch.hub, "get_dir", lambda: str(tmp_path / "hub"))
+    out = tmp_path / "run"
+    result = run("--data", str(tiny_dataset), "--preset", "paper", "--out", str(out), *TINY)
+    assert result.exit_code == 0, result.output
+    config = PretrainConfig.load_yaml(out / "config.yaml")
+    assert config.preset == "paper" and config.model.encoder == "resnet18"
+    assert config.loss.temperature == 1.0 and config.optim.lr == 1e-5
+    assert "random (no ImageNet checkpoint" in result.stderr
+    assert json.loads((out / "metadata.json").read_text())["init_weights"].startswith("random")
+
+
+def test_resume_continues_and_an_existing_run_needs_it(tiny_dataset, tmp_path):
+    out = str(tmp_path / "run")
+    assert run("--data", str(tiny_dataset), "--out", out, *TINY).exit_code == 0
+    again = run("--data", str(tiny_dataset), "--out", out, *TINY)
+    assert again.exit_code == 1 and "already holds a run; add --resume" in again.stderr
+    more = run("--resume", "--out", out, "--max-iters", "4")
+    assert more.exit_code == 0, more.output
+    assert rf.load_checkpoint(tmp_path / "run")["iteration"] == 4
+    changed = run("--resume", "--out", out, "--max-iters", "5", "--set", "loss.temperature=0.3")
+    assert changed.exit_code == 1 and "loss.temperature: 0.1 -> 0.3" in changed.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--set", "loss.temperature=-1"], "invalid loss.temperature -1: Input should be greater"),
+        (["--set", "loss.temp=1"], "unknown setting 'loss.temp'; keys at loss: loss_type"),
+        (["--set", "temperature"], "--set expects key=value"),
+        (["--holdout", "arm"], "invalid data.holdout 'arm': unknown embodiment 'arm'"),
+        (["--preset", "gpu"], "unknown preset 'gpu'; allowed: paper, cpu"),
+        (["--data", "/no/such/dataset"], "dataset folder not found: /no/such/dataset"),
+        (["--config", "/no/such.yaml"], "config file not found: /no/such.yaml"),
+        (["--resume"], "--resume needs --out"),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(tiny_dataset, tmp_path, args, message):
+    out = tmp_path / "run"
+    base = ["--out", str(out)] if "--resume" not in args else []
+    if "--data" not in args:
+        base += ["--data", str(tiny_dataset)]
+    result = run(*base, *args)
+    assert result.exit_code == 1, result.output
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and message in errors[0]
+    assert not out.exists()
+
+
+def test_resume_of_an_empty_folder_is_refused(tmp_path):
+    result = run("--resume", "--out", str(tmp_path))
+    assert result.exit_code == 1 and "nothing to resume" in result.stderr
+
+
+def test_trains_on_video_files(tmp_path):
+    """A folder of .mp4/.avi files per embodiment (any task, no dataset.json) trains too."""
+    root = tmp_path / "videos"
+    for emb, colour in (("longstick", (220, 40, 40)), ("gripper", (40, 200, 60))):
+        for i, n in enumerate((12, 14, 10)):
+            split = "train" if i < 2 else "valid"
+            (root / split / emb).mkdir(parents=True, exist_ok=True)
+            suffix = ".mp4" if i % 2 == 0 else ".avi"
+            codec.write_video(root / split / emb / f"{i}{suffix}", moving_square(n, 32, colour))
+    out = tmp_path / "run"
+    result = run("--data", str(root), "--out", str(out), *TINY)
+    assert result.exit_code == 0, result.output
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["train_videos"] == {"gripper": 2, "longstick": 2}
+    assert any("valid/tau_cross/gripper" in r for r in rf.read_metrics(out))

@@ -1,0 +1,235 @@
+"""``xirl pretrain``: learn an image encoder from demo videos (see docs/pretrain.md).
+
+Settings come in layers, later ones winning: the preset (``paper`` with a CUDA GPU,
+``cpu`` without), ``--config FILE.yaml``, the shorthand flags, then each ``--set
+key=value``. ``--resume`` starts from the run folder's own config.yaml instead of a
+preset, so a killed run continues as it was started.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from xirl_cli.errors import fail, user_errors
+from xirl_core.config.layers import read_yaml_layer, resolve_layers
+from xirl_core.config.pretrain import PretrainConfig, default_preset, pretrain_preset
+
+EXIT_INTERRUPTED = 130
+
+
+def default_out(config: PretrainConfig) -> Path:
+    """``runs/pretrain/{algo}-holdout-{emb}``, ``-same-{embs}``, or ``-all``."""
+    data = config.data
+    if data.holdout is not None:
+        tail = f"holdout-{data.holdout}"
+    elif data.embodiments:
+        tail = f"same-{'-'.join(data.embodiments)}"
+    else:
+        tail = "all"
+    return Path("runs/pretrain") / f"{config.algo}-{tail}"
+
+
+class PretrainProgress:
+    """A rich bar over iterations: loss, iterations/s, and the latest validation."""
+
+    def __init__(self, config: PretrainConfig, console: Console) -> None:
+        self.holdout = config.data.holdout
+        self.progress = Progress(
+            TextColumn("pretrain"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[loss]}"),
+            TextColumn("{task.fields[speed]}"),
+            TextColumn("{task.fields[valid]}"),
+            TimeElapsedColumn(),
+            TimeRemainingColumn(),
+            console=console,
+        )
+        self.task = self.progress.add_task(
+            "pretrain", total=config.train.max_iters, loss="", speed="", valid=""
+        )
+        self.started = False
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        if not self.started:
+            self.progress.start()
+            self.started = True
+        fields: dict[str, str] = {}
+        if "train/loss" in record:
+            fields["loss"] = f"loss {record['train/loss']:.4f}"
+            fields["speed"] = f"{1.0 / max(record['train/s_per_iter'], 1e-9):.2f} it/s"
+        if "valid/loss" in record or any(k.startswith("valid/") for k in record):
+            fields["valid"] = self.describe_valid(record)
+        self.progress.update(self.task, completed=record["iter"], **fields)
+
+    def describe_valid(self, record: dict[str, Any]) -> str:
+        parts = []
+        if "valid/loss" in record:
+            parts.append(f"valid {record['valid/loss']:.4f}")
+        if self.holdout and f"valid/tau_cross/{self.holdout}" in record:
+            parts.append(f"tau {self.holdout}x {record[f'valid/tau_cross/{self.holdout}']:.3f}")
+        return " ".join(parts)
+
+    def stop(self) -> None:
+        if self.started:
+            self.progress.stop()
+
+
+def resolve_config(
+    preset: str | None,
+    config_file: Path | None,
+    flags: dict[str, Any],
+    sets: list[str],
+    resume_from: Path | None,
+) -> PretrainConfig:
+    """The layers in order: preset (or the resumed run's config), file, flags, --set."""
+    if resume_from is not None:
+        base = read_yaml_layer(resume_from / "config.yaml")
+    else:
+        base = pretrain_preset(preset or default_preset())
+    layers = [base]
+    if config_file is not None:
+        layers.append(read_yaml_layer(config_file))
+    layers.append(flags)
+    return resolve_layers(PretrainConfig, *layers, sets=sets)
+
+
+def shorthand_layer(
+    data: Path | None,
+    holdout: str | None,
+    embodiments: str | None,
+    algo: str | None,
+    max_iters: int | None,
+    device: str | None,
+) -> dict[str, Any]:
+    """The flags given, as a nested layer (flags left out change nothing)."""
+    layer: dict[str, Any] = {}
+    section = {"root": data, "holdout": holdout, "embodiments": embodiments}
+    if any(v is not None for v in section.values()):
+        layer["data"] = {k: (str(v) if k == "root" else v) for k, v in section.items() if v}
+    if algo is not None:
+        layer["algo"] = algo
+    train = {"max_iters": max_iters, "device": device}
+    if any(v is not None for v in train.values()):
+        layer["train"] = {k: v for k, v in train.items() if v is not None}
+    return layer
+
+
+def pretrain(
+    data: Annotated[
+        Path | None,
+        typer.Option("--data", help="Dataset folder (default: data/xmagical)."),
+    ] = None,
+    holdout: Annotated[
+        str | None,
+        typer.Option(help="Embodiment left out: train on all the others (cross-embodiment)."),
+    ] = None,
+    embodiments: Annotated[
+        str | None,
+        typer.Option(help="Train on these embodiments only, comma-separated (same-embodiment)."),
+    ] = None,
+    algo: Annotated[
+        str | None, typer.Option(help="Representation algorithm: tcc (alias xirl).")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", "-o", help="Run folder (default: runs/pretrain/{algo}-holdout-{emb})."
+        ),
+    ] = None,
+    preset: Annotated[
+        str | None,
+        typer.Option(
+            help="paper (the reference's settings) or cpu (default: paper with a "
+            "CUDA GPU, cpu without)."
+        ),
+    ] = None,
+    config_file: Annotated[
+        Path | None,
+        typer.Option("--config", help="A YAML file of settings, on top of the preset."),
+    ] = None,
+    sets: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set", help="key=value with a dotted key (loss.temperature=0.1); repeatable."
+        ),
+    ] = None,
+    max_iters: Annotated[int | None, typer.Option(help="Training iterations in total.")] = None,
+    device: Annotated[str | None, typer.Option(help="auto, cpu or cuda.")] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue the run in --out from its last checkpoint.")
+    ] = False,
+) -> None:
+    """Pretrain an encoder on demo videos (TCC), resumably; writes a run folder."""
+    console = Console(stderr=True)
+    with user_errors(as_settings=True):
+        flags = shorthand_layer(data, holdout, embodiments, algo, max_iters, device)
+        if resume and out is None:
+            fail("--resume needs --out, the run folder to continue")
+        resume_from = out if resume else None
+        if resume_from is not None and not (resume_from / "config.yaml").is_file():
+            fail(f"nothing to resume: {resume_from} holds no run (no config.yaml)")
+        if resume_from is not None and preset is not None:
+            fail("--preset cannot change a run being resumed; drop it, or use another --out")
+        config = resolve_config(preset, config_file, flags, sets or [], resume_from)
+        run_dir = out if out is not None else default_out(config)
+        if not resume and (run_dir / "config.yaml").is_file():
+            fail(
+                f"{run_dir} already holds a run; add --resume to continue it, "
+                "or choose another --out"
+            )
+        typer.echo(f"run: {run_dir}  (preset {config.preset or 'none'})", err=True)
+        progress = PretrainProgress(config, console)
+        from xirl_core.train import pretrain as run_pretrain  # torch loads only now
+
+        def note(text: str) -> None:
+            console.print(text, markup=False, highlight=False)
+
+        try:
+            run_pretrain(config, run_dir, on_log=progress, on_note=note)
+        except KeyboardInterrupt:
+            progress.stop()
+            typer.echo(
+                f"interrupted: the last checkpoint is kept; continue with "
+                f"`xirl pretrain --resume --out {run_dir}`",
+                err=True,
+            )
+            raise typer.Exit(EXIT_INTERRUPTED) from None
+        finally:
+            progress.stop()
+    print_summary(run_dir, config)
+
+
+def print_summary(run_dir: Path, config: PretrainConfig) -> None:
+    """The last validation figures and the next command."""
+    from xirl_core.train import run_folder as rf
+
+    evals = [r for r in rf.read_metrics(run_dir) if any(k.startswith("valid/") for k in r)]
+    typer.echo(f"run folder: {run_dir}")
+    if evals:
+        last = evals[-1]
+        typer.echo(f"validation at iteration {last['iter']}:")
+        embodiments = sorted({k.split("/")[-1] for k in last if k.count("/") == 2})
+        typer.echo(f"  {'embodiment':<12} {'loss':>8} {'tau':>7} {'tau cross':>10}")
+        for emb in embodiments:
+            mark = " (held out)" if emb == config.data.holdout else ""
+            cells = [
+                last.get(f"valid/loss/{emb}"),
+                last.get(f"valid/tau/{emb}"),
+                last.get(f"valid/tau_cross/{emb}"),
+            ]
+            shown = [f"{c:.4f}" if c is not None else "-" for c in cells]
+            typer.echo(f"  {emb:<12} {shown[0]:>8} {shown[1]:>7} {shown[2]:>10}{mark}")
+    typer.echo(f"next: xirl embed-goal {run_dir}")
