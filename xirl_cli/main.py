@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from xirl_cli.commands import collect, pretrain, visualize
+from xirl_cli.commands import collect, embed_goal, eval_alignment, pretrain, visualize
 from xirl_core import __version__
 
 app = typer.Typer(
@@ -35,6 +35,8 @@ def main(
 
 app.command("collect")(collect.collect)
 app.command("pretrain")(pretrain.pretrain)
+app.command("embed-goal")(embed_goal.embed_goal)
+app.command("eval-alignment")(eval_alignment.eval_alignment)
 app.add_typer(visualize.app, name="visualize")
 
 

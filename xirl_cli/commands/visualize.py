@@ -1,4 +1,8 @@
-"""``xirl visualize ...``: figures of datasets (and, later, of runs)."""
+"""``xirl visualize ...``: figures of datasets and of pretraining runs.
+
+The run figures (reward, alignment, embeddings) load torch, so their core is imported
+inside the command: ``xirl --help`` and ``visualize dataset`` stay quick.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ from xirl_core.viz.dataset_plots import plot_dataset_heatmaps
 
 V = VisualizeDatasetConfig
 
-app = typer.Typer(help="Draw figures of datasets.", no_args_is_help=True)
+app = typer.Typer(help="Draw figures of datasets and of pretraining runs.", no_args_is_help=True)
 
 
 @app.command("dataset")
@@ -32,5 +36,108 @@ def dataset(
         )
         path = plot_dataset_heatmaps(
             config.dataset, config.out, split=config.split, bins=config.bins, sample=config.sample
+        )
+    typer.echo(f"wrote {path}")
+
+
+DEVICE_HELP = "cpu, cuda, cuda:N or auto (cuda when torch sees a GPU)."
+
+
+@app.command("reward")
+def reward(
+    videos: Annotated[
+        list[Path],
+        typer.Argument(
+            metavar="VIDEO...",
+            help="Video files (.mp4, .avi, .webm) or folders of numbered frames (0.png, ...).",
+        ),
+    ],
+    run: Annotated[
+        Path,
+        typer.Option("--run", help="Pretraining run whose goal is embedded (xirl embed-goal)."),
+    ],
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="Image file to write (.png, .pdf, .svg...).")
+    ],
+    overlay: Annotated[
+        Path | None,
+        typer.Option(
+            "--overlay", help="Also write the video (one VIDEO only) with its reward curve (.mp4)."
+        ),
+    ] = None,
+    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+) -> None:
+    """The learned reward of videos over time, one line each (XIRL paper, Fig. 6).
+
+    The env reward is drawn below when a video's folder holds rewards.npy (for a file
+    NAME.mp4: the folder NAME/ beside it). --overlay also writes the one video with its
+    reward curve growing under each frame.
+    """
+    with user_errors():
+        from xirl_core.viz.reward_plots import plot_rewards
+
+        paths = plot_rewards(run, videos, out, overlay=overlay, device=device)
+    for path in paths:
+        typer.echo(f"wrote {path}")
+
+
+@app.command("alignment")
+def alignment(
+    run: Annotated[Path, typer.Argument(metavar="RUN", help="Pretraining run folder.")],
+    query: Annotated[
+        Path, typer.Option("--query", help="Video (file or frame folder) whose frames are matched.")
+    ],
+    reference: Annotated[
+        Path, typer.Option("--reference", help="Video (file or frame folder) to match them in.")
+    ],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Video file to write (.mp4).")],
+    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+) -> None:
+    """A video of each query frame beside its nearest reference frame in embedding space.
+
+    Works on any run folder (no embedded goal needed); one output frame per query frame.
+    """
+    with user_errors():
+        from xirl_core.viz.alignment_video import write_alignment_video
+
+        path = write_alignment_video(run, query, reference, out, device=device)
+    typer.echo(f"wrote {path}")
+
+
+@app.command("embeddings")
+def embeddings(
+    run: Annotated[Path, typer.Argument(metavar="RUN", help="Pretraining run folder.")],
+    data: Annotated[Path, typer.Option("--data", help="Dataset folder (holds train/, valid/).")],
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="Image file to write (.png, .pdf, .svg...).")
+    ],
+    split: Annotated[str, typer.Option(help="Split whose videos are embedded.")] = "valid",
+    videos_per_embodiment: Annotated[
+        int, typer.Option(help="The first this many videos of each embodiment.")
+    ] = 3,
+    method: Annotated[str, typer.Option(help="Projection to 2-D: pca or tsne.")] = "pca",
+    embodiments: Annotated[
+        str | None,
+        typer.Option(help="Only these embodiments, comma-separated (default: all in the split)."),
+    ] = None,
+    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+) -> None:
+    """Embeddings of a few videos per embodiment in 2-D (PCA or t-SNE).
+
+    Every frame of the first videos of each embodiment, coloured by embodiment and
+    shaded by its time in the video (light = start, dark = end).
+    """
+    with user_errors():
+        from xirl_core.viz.embedding_plots import plot_embeddings
+
+        path = plot_embeddings(
+            run,
+            data,
+            out,
+            split=split,
+            videos_per_embodiment=videos_per_embodiment,
+            method=method,
+            embodiments=embodiments,
+            device=device,
         )
     typer.echo(f"wrote {path}")

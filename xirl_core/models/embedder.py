@@ -42,4 +42,4 @@ class Embedder:
         ]
         if not chunks:
             return torch.zeros((0, self.embedding_dim), device=self.device)
-        return torch.cat(chunks)
+        return chunks[0] if len(chunks) == 1 else torch.cat(chunks)

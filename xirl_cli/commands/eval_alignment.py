@@ -1,0 +1,93 @@
+"""``xirl eval-alignment RUN``: does the embedding follow task progress, across bodies?"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from xirl_cli.errors import fail, user_errors
+from xirl_core.config.fields import parse_embodiments
+
+
+def eval_alignment(
+    run_dir: Annotated[Path, typer.Argument(metavar="RUN", help="A pretraining run folder.")],
+    data: Annotated[
+        Path | None,
+        typer.Option("--data", help="Dataset folder (default: the one the run trained on)."),
+    ] = None,
+    split: Annotated[str, typer.Option(help="train or valid.")] = "valid",
+    embodiments: Annotated[
+        str | None, typer.Option(help="Embodiments to score, comma-separated (default: all).")
+    ] = None,
+    max_videos: Annotated[int, typer.Option(help="Videos per embodiment (spec: 20).")] = 20,
+    rollouts: Annotated[
+        int, typer.Option(help="Noisy-expert rollouts per embodiment for the reward figure.")
+    ] = 20,
+    json_path: Annotated[
+        Path | None, typer.Option("--json", help="Also write the figures as JSON here.")
+    ] = None,
+    device: Annotated[str, typer.Option(help="auto, cpu or cuda.")] = "cpu",
+) -> None:
+    """Kendall's tau, cycle consistency (within a body and across bodies) and the reward's
+    Spearman correlation with task progress, per embodiment."""
+    console = Console(stderr=True)
+    with user_errors():
+        if split not in ("train", "valid"):
+            fail(f"--split must be train or valid, got {split!r}")
+        if max_videos < 2:
+            fail(f"--max-videos must be at least 2, got {max_videos}")
+        chosen = parse_embodiments(embodiments) if embodiments else None
+        from xirl_core.devices import resolve_device
+        from xirl_core.evaluation.encoder_report import evaluate_encoder, write_report
+
+        with console.status("evaluating") as status:
+            report = evaluate_encoder(
+                run_dir,
+                data,
+                split=split,
+                embodiments=chosen,
+                max_videos=max_videos,
+                rollouts=max(rollouts, 0),
+                device=resolve_device(device),
+                on_progress=lambda text: status.update(text),
+            )
+        if json_path is not None:
+            write_report(report, json_path)
+    # A table of ten columns needs more than the 80 a pipe is given by default.
+    Console(width=None if sys.stdout.isatty() else 120).print(report_table(report))
+    if not report["has_reward"]:
+        typer.echo(f"(no reward figures: run `xirl embed-goal {run_dir}` first)")
+    if json_path is not None:
+        typer.echo(f"wrote {json_path}")
+
+
+def report_table(report: dict[str, Any]) -> Table:
+    table = Table(
+        title=f"{report['run']}: {report['split']} split, up to {report['max_videos']} videos"
+    )
+    for name in ("embodiment", "videos"):
+        table.add_column(name)
+    for name in ("tau", "cyc 2", "cyc 3", "tau x", "cyc 2 x", "cyc 3 x", "rho demos", "rho roll"):
+        table.add_column(name, justify="right")
+    for emb, entry in report["embodiments"].items():
+        mark = " (held out)" if entry["held_out"] else ""
+        within, cross, reward = entry["within"] or {}, entry["cross"] or {}, entry["reward"] or {}
+        cells = [
+            within.get("kendall_tau"),
+            within.get("cycle_2way"),
+            within.get("cycle_3way"),
+            cross.get("kendall_tau"),
+            cross.get("cycle_2way"),
+            cross.get("cycle_3way"),
+            reward.get("demos_spearman"),
+            reward.get("rollouts_spearman"),
+        ]
+        table.add_row(
+            f"{emb}{mark}", str(entry["videos"]), *("-" if c is None else f"{c:.3f}" for c in cells)
+        )
+    return table
