@@ -104,9 +104,9 @@ def loop_steps_per_second(steps: int, device: str, threads: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         out = train_sac(config, Path(tmp) / "run")
         records = [r for r in read_metrics(out / "metrics.jsonl") if "train/updates" in r]
-    first = next(r for r in records if r["env_steps"] >= seed_steps)
+    first = next(r for r in records if r["step"] >= seed_steps)
     last = records[-1]
-    return (last["env_steps"] - first["env_steps"]) / (last["wall_time"] - first["wall_time"])
+    return (last["step"] - first["step"]) / (last["wall_time"] - first["wall_time"])
 
 
 def main() -> None:

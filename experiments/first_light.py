@@ -208,7 +208,7 @@ class Experiment:
             if not self._side(reward, seed, "done.json").exists():
                 continue  # unfinished runs would cut every seed's curve short
             rows = [json.loads(line) for line in path.read_text().splitlines() if line]
-            evals = [(r["env_steps"], r["eval/score"]) for r in rows if "eval/score" in r]
+            evals = [(r["step"], r["eval/success"]) for r in rows if "eval/success" in r]
             if evals:
                 steps, scores = map(np.asarray, zip(*evals, strict=True))
                 curves.setdefault(reward, []).append((steps, scores))
@@ -253,8 +253,8 @@ def _locked(path: Path) -> Iterator[None]:
 
 
 def _print_eval(record: dict) -> None:
-    if "eval/score" in record:
-        print(f"step {record['env_steps']}: eval/score {record['eval/score']:.3f}", flush=True)
+    if "eval/success" in record:
+        print(f"step {record['step']}: eval/success {record['eval/success']:.3f}", flush=True)
 
 
 STAGES = ["collect", "pretrain", "goal", "check", "rl", "report"]

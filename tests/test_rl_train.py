@@ -52,14 +52,14 @@ def test_smoke_every_reward_kind_writes_the_run_folder(tmp_path, kind):
     records = read_metrics(out / "metrics.jsonl")
     assert records == logged
     train = [r for r in records if "train/updates" in r]
-    evals = [r for r in records if "eval/score" in r]
-    assert [r["env_steps"] for r in train] == [100, 200, 300]
-    assert [r["env_steps"] for r in evals] == [200, 300]  # every 200, and a final one
+    evals = [r for r in records if "eval/success" in r]
+    assert [r["step"] for r in train] == [100, 200, 300]
+    assert [r["step"] for r in evals] == [200, 300]  # every 200, and a final one
     last = train[-1]
     assert last["train/updates"] == 300 - 100  # one per transition after the seed steps
     for name in ("train/critic_loss", "train/actor_loss", "train/alpha", "train/episode_return"):
         assert np.isfinite(last[name]), name
-    assert all(0.0 <= r["eval/score"] <= 1.0 and r["eval/length"] == 25 for r in evals)
+    assert all(0.0 <= r["eval/success"] <= 1.0 and r["eval/length"] == 25 for r in evals)
     assert all(r["wall_time"] >= 0 for r in records)
     ckpt = torch.load(out / "checkpoints" / "latest.pt", weights_only=True)
     assert ckpt["progress"]["env_steps"] == 300
@@ -73,14 +73,14 @@ def test_resume_continues_the_step_count_without_duplicating_metrics(tmp_path):
     first = read_metrics(out / "metrics.jsonl")
     # A crash after a line was written but before its checkpoint: the line must go.
     with open(out / "metrics.jsonl", "a") as f:
-        f.write(json.dumps({"env_steps": 300, "train/updates": -1}) + "\n")
+        f.write(json.dumps({"step": 300, "train/updates": -1}) + "\n")
     train_sac(tiny(steps=400, reward="debris_height"), out)
     records = read_metrics(out / "metrics.jsonl")
     assert records[: len(first)] == first
     train = [r for r in records if "train/updates" in r]
-    assert [r["env_steps"] for r in train] == [100, 200, 300, 400]
+    assert [r["step"] for r in train] == [100, 200, 300, 400]
     assert [r["train/updates"] for r in train] == [0, 100, 200, 300]  # counted on
-    evals = [r["env_steps"] for r in records if "eval/score" in r]
+    evals = [r["step"] for r in records if "eval/success" in r]
     assert evals == [200, 400]
     state, buffer = load_checkpoint(out / "checkpoints")
     assert state["progress"]["env_steps"] == 400 and buffer.added == buffer.size == 400

@@ -2,9 +2,10 @@
 
 Sub-models group the settings by the part they feed: ``data`` (which videos, how
 many per batch), ``model`` (the encoder), ``optim``, ``loss``, ``augment`` and
-``train`` (iterations, seed, device, logging). The defaults are a CPU-sized first
-version (a small CNN at 64 px); the reference's values are listed in the spec's
-preset table and in docs/pretrain.md.
+``train`` (iterations, seed, device, logging). The model's defaults are the ``cpu``
+preset (a small CNN at 64 px, chosen by measurement on a 2-core CPU); ``paper`` is a
+layer of the reference implementation's values over them (``PRETRAIN_PRESETS``;
+docs/pretrain.md lists the paper's text beside them).
 """
 
 from __future__ import annotations

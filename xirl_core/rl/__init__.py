@@ -13,7 +13,7 @@ Differences from the reference implementation (spec xirl.md, "SAC"):
 - Reward kinds: ``env``, ``learned``, ``learned+env`` (the reference discarded the
   env reward) and the hand-made ``debris_height``.
 - ``eval/return`` is the return of the env's sparse reward whatever the training
-  reward, so it compares across kinds; ``eval/score`` is the paper's metric.
+  reward, so it compares across kinds; ``eval/success`` is the paper's metric.
 - Runs resume from ``checkpoints/latest.pt`` with their replay buffer.
 """
 

@@ -19,7 +19,7 @@ Policy = Callable[[np.ndarray], np.ndarray]  # observations [N, D] -> actions [N
 
 def evaluate(policy: Policy, envs: list[gym.Env], seeds: list[int]) -> dict[str, float]:
     """Run episode j from ``reset(seed=seeds[j])`` until it ends, ``len(envs)`` at a time;
-    return ``eval/score``, ``eval/return`` and ``eval/length`` (means over episodes)."""
+    return ``eval/success``, ``eval/return`` and ``eval/length`` (means over episodes)."""
     scores: list[float] = []
     returns: list[float] = []
     lengths: list[int] = []
@@ -48,7 +48,7 @@ def evaluate(policy: Policy, envs: list[gym.Env], seeds: list[int]) -> dict[str,
         returns += ret.tolist()
         lengths += length.tolist()
     return {
-        "eval/score": float(np.mean(scores)),
+        "eval/success": float(np.mean(scores)),
         "eval/return": float(np.mean(returns)),
         "eval/length": float(np.mean(lengths)),
     }

@@ -1,6 +1,8 @@
-"""``metrics.jsonl`` of an RL run: one JSON object per line, each with ``env_steps``.
+"""``metrics.jsonl`` of an RL run: one JSON object per line, each with ``step``.
 
-Names are grouped (``train/...``, ``eval/...``) beside ``env_steps`` and ``wall_time``.
+``step`` counts env transitions (summed over the training envs); names are grouped
+(``train/...``, ``eval/...``) beside it and ``wall_time``. ``xirl report`` reads
+``eval/success`` (mean final eval_score) against ``step``.
 A resumed run first drops the lines written after its checkpoint, so the steps it
 replays are not logged twice.
 """
@@ -33,9 +35,9 @@ class MetricsLog:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
 
-    def truncate_after(self, env_steps: int) -> None:
-        """Keep only the records with ``env_steps <= env_steps`` (atomically)."""
-        kept = [r for r in read_metrics(self.path) if r.get("env_steps", 0) <= env_steps]
+    def truncate_after(self, step: int) -> None:
+        """Keep only the records with ``record["step"] <= step`` (atomically)."""
+        kept = [r for r in read_metrics(self.path) if r.get("step", 0) <= step]
         text = "".join(json.dumps(r, sort_keys=True) + "\n" for r in kept)
         atomic_write_bytes(self.path, text.encode("utf-8"))
 

@@ -214,7 +214,7 @@ class _Run:
 
     # -- the loop ----------------------------------------------------------------------
     def log(self, record: dict[str, Any]) -> None:
-        record = {"env_steps": self.progress.env_steps, "wall_time": self.clock(), **record}
+        record = {"step": self.progress.env_steps, "wall_time": self.clock(), **record}
         self.metrics.write(record)
         if self.on_log is not None:
             self.on_log(record)
