@@ -2,7 +2,8 @@
 # Sets up .venv (scripts/setup.sh), then runs the pipeline's main job on built-in
 # defaults, small enough for a 2-core CPU: a demonstration dataset of all four
 # embodiments and its heat-map figure, then a short TCC pretraining that holds out
-# mediumstick (the cpu preset, cut to 600 iterations). Re-running resumes and skips
+# mediumstick (the cpu preset, cut to 600 iterations), its goal embedding, its
+# alignment figures and the reward of one held-out demo. Re-running resumes and skips
 # finished work.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,7 +15,12 @@ RUN="${XIRL_QUICKSTART_RUN:-runs/quickstart/tcc-holdout-mediumstick}"
 if [ -f "$RUN/config.yaml" ]; then RESUME=(--resume); else RESUME=(); fi
 .venv/bin/xirl pretrain --data "$OUT" --holdout mediumstick --max-iters 600 \
     --out "$RUN" "${RESUME[@]}"
+.venv/bin/xirl embed-goal "$RUN"
+.venv/bin/xirl eval-alignment "$RUN" --max-videos 4 --rollouts 5 --json "$RUN/alignment.json"
+DEMOS=("$OUT/valid/mediumstick/"*)  # held-out demos; plot the first one's reward
+.venv/bin/xirl visualize reward "${DEMOS[0]}" --run "$RUN" -o "$RUN/reward.png"
 echo
 echo "[quickstart] dataset:  $OUT  (manifest: $OUT/dataset.json)"
 echo "[quickstart] heat map: $OUT/heatmap.png"
 echo "[quickstart] encoder:  $RUN  (metrics: $RUN/metrics.jsonl)"
+echo "[quickstart] reward:   $RUN/reward.json, alignment: $RUN/alignment.json, plot: $RUN/reward.png"

@@ -19,6 +19,16 @@ does (not a YIQ rotation, whose hue is not the same angle). torchvision itself i
 used: it does not import beside this torch.
 
 Evaluation, the goal embedding and the reward never augment (``xirl_core.preprocess``).
+
+Speed: a training batch (B videos of T frames) goes through here on every step, so
+the ops are written for few full passes over the frames, all plain torch (CPU or GPU):
+the crop resizes all frames and channels as the channels of one image (PyTorch's
+separable bilinear kernel), the HSV round trip of the hue shift is fused into closed
+forms without branches (``torch.where`` is several times slower than arithmetic on the
+CPU), the blur is two matmuls with banded matrices that hold the reflect padding. The
+results equal the plain formulations (``F.interpolate`` of the crop, the per-sector
+HSV formulas, ``F.pad`` + ``F.conv2d``) to float rounding, and the random draws are
+the same ones in the same order.
 """
 
 from __future__ import annotations
@@ -26,6 +36,7 @@ from __future__ import annotations
 import abc
 import math
 from collections.abc import Sequence
+from functools import lru_cache
 
 import torch
 import torch.nn.functional as F
@@ -97,14 +108,35 @@ class RandomResizedCrop(VideoOp):
     def _apply(self, video: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
         height, width = video.shape[-2:]
         top, left, h, w = self.box(height, width, gen)
-        crop = video[..., top : top + h, left : left + w]
-        return F.interpolate(crop, size=(height, width), mode="bilinear", align_corners=False)
+        return resized_crop(video, top, left, h, w, (height, width))
+
+
+def resized_crop(
+    video: torch.Tensor, top: int, left: int, h: int, w: int, size: tuple[int, int]
+) -> torch.Tensor:
+    """``video[..., top : top + h, left : left + w]`` resized to ``size``, bilinear.
+
+    The same as ``F.interpolate(crop, size, mode="bilinear", align_corners=False)``
+    (no antialias), with all frames and channels passed as the channels of a single
+    image: PyTorch's CPU kernel then takes its separable path (one 1-D pass per axis),
+    which it skips for 3-channel images on one thread, several times slower here.
+    """
+    crop = video[..., top : top + h, left : left + w]
+    flat = crop.reshape(1, -1, h, w)  # a view for a contiguous video
+    out = F.interpolate(flat, size=size, mode="bilinear", align_corners=False)
+    return out.view(*video.shape[:-2], *size)
+
+
+def luma(video: torch.Tensor, scale: float = 1.0) -> torch.Tensor:
+    """(..., 3, H, W) -> (..., H, W): ``scale`` times the ITU-R 601 luma."""
+    r, g, b = video.unbind(-3)
+    out = torch.mul(r, LUMA[0] * scale)
+    return out.add_(g, alpha=LUMA[1] * scale).add_(b, alpha=LUMA[2] * scale)
 
 
 def rgb_to_gray(video: torch.Tensor) -> torch.Tensor:
     """(..., 3, H, W) -> (..., 1, H, W) luma."""
-    r, g, b = video.unbind(-3)
-    return (LUMA[0] * r + LUMA[1] * g + LUMA[2] * b).unsqueeze(-3)
+    return luma(video).unsqueeze(-3)
 
 
 def blend(a: torch.Tensor, b: torch.Tensor, factor: float) -> torch.Tensor:
@@ -112,61 +144,107 @@ def blend(a: torch.Tensor, b: torch.Tensor, factor: float) -> torch.Tensor:
     return (factor * a + (1.0 - factor) * b).clamp_(0.0, 1.0)
 
 
+def _hue_max_min_chroma(
+    video: torch.Tensor,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(..., 3, H, W) RGB -> (hue - 3, max, min, chroma), each (..., H, W); the hue in
+    sixths of a turn, so hue - 3 lies in [-3, 3].
+
+    With max M, min m and chroma c = M - m, torchvision's per-sector hue, (g - b) / c
+    where red is the max, 2 + (b - r) / c where green is, else 4 + (r - g) / c (mod 6),
+    has the closed form ``3 -+ (2M - m + r - g - b) / c``: minus where g >= b (hue in
+    [0, 3]), plus where b > g (its sign; where b == g the hue is 0 or 3 either way).
+    Gray pixels (c = 0) get hue 0.
+    """
+    r, g, b = video.unbind(-3)
+    maxc = video.amax(dim=-3)
+    minc = video.amin(dim=-3)
+    chroma = maxc - minc
+    # The numerator as (M - g) + (r - b) + c: every term is at most c, so it is exact
+    # to a few ulps of c and the hue to a few ulps, also for a small chroma.
+    hue = torch.sub(maxc, g)
+    part = torch.sub(r, b)
+    hue.add_(part).add_(chroma)
+    hue.copysign_(torch.sub(b, g, out=part)).div_(chroma)
+    # A gray pixel's numerator is 0 too: 0 / 0 = nan -> hue - 3 = -3.
+    return hue.nan_to_num_(-3.0), maxc, minc, chroma
+
+
+def _rgb_from_hue(
+    hue: torch.Tensor,
+    maxc: torch.Tensor,
+    minc: torch.Tensor,
+    chroma: torch.Tensor,
+    offset: float = 0.0,
+) -> torch.Tensor:
+    """RGB (..., 3, H, W) from hue (in sixths of a turn: ``hue + offset`` in [0, 6]),
+    max, min and chroma.
+
+    The closed form of the six per-sector formulas: a channel is at the max within one
+    sixth of a turn of its own hue (red 0, green 2, blue 4), at the min beyond two,
+    linear between. So with ``u = clamp(d - 1, 0, 1)``, green and blue are
+    ``max - chroma * u`` for d their hue distance, and red is ``min + chroma * u`` for
+    d the distance to cyan (3). ``|hue + offset - c|``, c = 2, 4, 3, is that distance
+    on the circle except where both are over 2 (u is 1 either way): no wrap is needed.
+    """
+    out = torch.empty((*hue.shape[:-2], 3, *hue.shape[-2:]), dtype=hue.dtype, device=hue.device)
+    u = torch.empty_like(hue)
+    for channel, (centre, base, sign) in enumerate(
+        ((3.0, minc, 1.0), (2.0, maxc, -1.0), (4.0, maxc, -1.0))
+    ):
+        torch.sub(hue, centre - offset, out=u).abs_().sub_(1.0).clamp_(0.0, 1.0)
+        torch.addcmul(base, chroma, u, value=sign, out=out.select(-3, channel))
+    return out.clamp_(0.0, 1.0)
+
+
 def rgb_to_hsv(video: torch.Tensor) -> torch.Tensor:
     """(..., 3, H, W) RGB in [0, 1] -> HSV, hue in [0, 1) turns."""
-    r, g, b = video.unbind(-3)
-    maxc, _ = video.max(dim=-3)
-    minc, _ = video.min(dim=-3)
-    chroma = maxc - minc
-    gray = chroma == 0
-    safe_chroma = torch.where(gray, torch.ones_like(chroma), chroma)
-    sat = torch.where(gray, torch.zeros_like(chroma), chroma / torch.where(gray, 1.0, maxc))
-    rc, gc, bc = (maxc - r) / safe_chroma, (maxc - g) / safe_chroma, (maxc - b) / safe_chroma
-    hue = torch.where(maxc == r, bc - gc, torch.where(maxc == g, 2.0 + rc - bc, 4.0 + gc - rc))
-    hue = torch.where(gray, torch.zeros_like(hue), (hue / 6.0) % 1.0)
-    return torch.stack([hue, sat, maxc], dim=-3)
+    hue3, maxc, _, chroma = _hue_max_min_chroma(video)
+    out = torch.empty_like(video, memory_format=torch.contiguous_format)
+    hue, sat, val = out.unbind(-3)
+    torch.add(hue3, 3.0, out=hue).div_(6.0).remainder_(1.0)
+    torch.div(chroma, maxc, out=sat).nan_to_num_(0.0)  # black: 0 / 0 -> 0
+    val.copy_(maxc)
+    return out
 
 
 def hsv_to_rgb(video: torch.Tensor) -> torch.Tensor:
     """Inverse of ``rgb_to_hsv``."""
     h, s, v = video.unbind(-3)
-    h6 = h * 6.0
-    sector = torch.floor(h6)
-    f = h6 - sector
-    sector = sector.long() % 6
-    p = v * (1.0 - s)
-    q = v * (1.0 - s * f)
-    t = v * (1.0 - s * (1.0 - f))
-    # (r, g, b) per hue sector 0..5
-    table = [(v, t, p), (q, v, p), (p, v, t), (p, q, v), (t, p, v), (v, p, q)]
-    out = torch.zeros_like(video)
-    for k, rgb in enumerate(table):
-        mask = (sector == k).unsqueeze(-3)
-        out = torch.where(mask, torch.stack(rgb, dim=-3), out)
-    return out.clamp_(0.0, 1.0)
+    chroma = v * s
+    return _rgb_from_hue(torch.mul(h, 6.0).remainder_(6.0), v, v - chroma, chroma)
 
 
 def adjust_brightness(video: torch.Tensor, factor: float) -> torch.Tensor:
-    return blend(video, torch.zeros_like(video), factor)
+    """``blend(video, 0, factor)``."""
+    return video.mul(factor).clamp_(0.0, 1.0)
 
 
 def adjust_contrast(video: torch.Tensor, factor: float) -> torch.Tensor:
-    # torchvision blends with the mean luma of each image (here: of each frame).
-    mean = rgb_to_gray(video).mean(dim=(-3, -2, -1), keepdim=True)
-    return blend(video, mean, factor)
+    """``blend(video, mean luma, factor)``."""
+    # torchvision blends with the mean luma of each image (here: of each frame); the
+    # luma of the channel means is the mean of the luma.
+    mean = luma(video.mean(dim=(-2, -1), keepdim=True), 1.0 - factor).unsqueeze(-3)
+    return torch.add(mean, video, alpha=factor).clamp_(0.0, 1.0)
 
 
 def adjust_saturation(video: torch.Tensor, factor: float) -> torch.Tensor:
-    return blend(video, rgb_to_gray(video), factor)
+    """``blend(video, rgb_to_gray(video), factor)``."""
+    gray = luma(video, 1.0 - factor).unsqueeze(-3)
+    return torch.add(gray, video, alpha=factor).clamp_(0.0, 1.0)
 
 
 def adjust_hue(video: torch.Tensor, shift: float) -> torch.Tensor:
-    """Rotate the HSV hue by ``shift`` turns."""
+    """Rotate the HSV hue by ``shift`` turns (an RGB -> HSV -> RGB round trip)."""
     if shift == 0.0:
         return video
-    hsv = rgb_to_hsv(video)
-    hue = (hsv[..., 0:1, :, :] + shift) % 1.0
-    return hsv_to_rgb(torch.cat([hue, hsv[..., 1:, :, :]], dim=-3))
+    hue3, maxc, minc, chroma = _hue_max_min_chroma(video)
+    # The new hue is hue3 + offset, offset = 3 + the shift in sixths in [0, 6): it lies
+    # in [0, 12], and taking 6 off where it is over 6 wraps it to [0, 6] (fmod is ~3x
+    # slower); _rgb_from_hue adds the offset.
+    offset = 3.0 + 6.0 * (shift % 1.0)
+    hue3.sub_(torch.gt(hue3, 6.0 - offset, out=torch.empty_like(hue3)), alpha=6.0)
+    return _rgb_from_hue(hue3, maxc, minc, chroma, offset)
 
 
 # ColorJitter's four adjustments, in the order of its factors.
@@ -236,13 +314,30 @@ class GaussianBlur(VideoOp):
         x = torch.arange(k, dtype=video.dtype, device=video.device) - (k - 1) / 2
         w = torch.exp(-0.5 * (x / sigma) ** 2)
         w = w / w.sum()
-        lead = video.shape[:-3]
-        flat = video.reshape(-1, 3, *video.shape[-2:])
-        pad = k // 2
-        flat = F.pad(flat, (pad, pad, pad, pad), mode="reflect")
-        flat = F.conv2d(flat, w.view(1, 1, 1, k).expand(3, 1, 1, k), groups=3)
-        flat = F.conv2d(flat, w.view(1, 1, k, 1).expand(3, 1, k, 1), groups=3)
-        return flat.reshape(*lead, 3, *video.shape[-2:])
+        height, width = video.shape[-2:]
+        # Along the width, then the height: as F.pad(reflect), a (1, k) then a (k, 1) conv2d.
+        return blur_matrix(w, height) @ (video @ blur_matrix(w, width).mT)
+
+
+@lru_cache(maxsize=64)
+def _reflect_taps(n: int, k: int, device: torch.device) -> torch.Tensor:
+    """(n, k) int64: the input index under tap m of output i, ``i + m - k // 2``
+    reflected into [0, n) as PyTorch's 'reflect' padding (the edge not repeated)."""
+    taps = torch.arange(n).unsqueeze(1) + torch.arange(k) - k // 2
+    if n == 1:
+        return torch.zeros_like(taps).to(device)
+    period = 2 * (n - 1)  # reflections repeat (F.pad allows only k // 2 < n)
+    taps = taps.remainder(period)
+    return torch.minimum(taps, period - taps).to(device)
+
+
+def blur_matrix(weights: torch.Tensor, n: int) -> torch.Tensor:
+    """(n, n) ``M``: ``M @ x`` filters ``x`` (length n along dim -2) with the odd-sized
+    ``weights`` (tap m at offset m - k // 2), reflect padding folded in; banded."""
+    k = weights.numel()
+    taps = _reflect_taps(n, k, weights.device)
+    matrix = torch.zeros((n, n), dtype=weights.dtype, device=weights.device)
+    return matrix.scatter_add_(1, taps, weights.expand(n, k))
 
 
 class VideoAugment:

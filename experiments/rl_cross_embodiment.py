@@ -1,0 +1,132 @@
+"""Does the TCC reward teach a held-out body? SAC learning curves over seeds (issue 7).
+
+For one held-out embodiment: `xirl train-rl --preset cpu` with the TCC reward of the
+encoder pretrained on the other three (``experiments/pretrain_quality.py`` writes it
+to ``runs/quality/tcc-holdout-{emb}``), the sparse env reward, and the reward of the
+untrained encoder of the same architecture, for several seeds. Every run is a
+`xirl train-rl` process that resumes from its checkpoint, so the same command
+continues after a crash or in a later session; ``--report`` draws the curves (mean and
+standard deviation over seeds) and prints the table.
+
+    python experiments/rl_cross_embodiment.py --embodiment mediumstick --steps 250000
+    python experiments/rl_cross_embodiment.py --embodiment mediumstick --report
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+XIRL = str(Path(sys.executable).with_name("xirl"))
+REWARDS = ("tcc", "env", "untrained")
+
+
+def command(args: argparse.Namespace, reward: str, seed: int, out: Path) -> list[str]:
+    if (out / "config.yaml").is_file():
+        return [XIRL, "train-rl", "--resume", "--out", str(out), "--steps", str(args.steps)]
+    base = [XIRL, "train-rl", "--embodiment", args.embodiment, "--preset", "cpu"]
+    base += ["--seed", str(seed), "--steps", str(args.steps), "--out", str(out)]
+    if reward == "env":
+        return [*base, "--reward", "env"]
+    run = args.pretrained / f"{'tcc' if reward == 'tcc' else 'untrained'}-holdout-{args.embodiment}"
+    return [*base, "--reward", "tcc", "--pretrained", str(run)]
+
+
+def run_cell(args: argparse.Namespace, reward: str, seed: int) -> tuple[str, int, int]:
+    out = args.out / f"{reward}-{args.embodiment}-s{seed}"
+    log = args.out / "logs" / f"{reward}-{args.embodiment}-s{seed}.log"
+    log.parent.mkdir(parents=True, exist_ok=True)
+    with open(log, "a", encoding="utf-8") as f:
+        code = subprocess.call(command(args, reward, seed, out), stdout=f, stderr=f)
+    return reward, seed, code
+
+
+def curves(root: Path, embodiment: str, reward: str) -> list[list[tuple[int, float]]]:
+    """Per seed, (step, eval/success) of every evaluation so far."""
+    out = []
+    for run in sorted(root.glob(f"{reward}-{embodiment}-s*")):
+        path = run / "metrics.jsonl"
+        if not path.is_file():
+            continue
+        rows = []
+        for line in path.read_text(encoding="utf-8").splitlines():
+            try:
+                record = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # a torn last line of a run still writing
+            if "eval/success" in record:
+                rows.append((record["step"], record["eval/success"]))
+        if rows:
+            out.append(rows)
+    return out
+
+
+def report(args: argparse.Namespace) -> str:
+    fig, ax = plt.subplots(figsize=(6, 4))
+    lines = [
+        f"held-out {args.embodiment}, `--preset cpu`; mean +- std over seeds at the steps all "
+        "seeds have reached",
+        "",
+        "| reward | seeds | steps | final success | best mean success | first step mean >= 0.8 |",
+        "|---|---|---|---|---|---|",
+    ]
+    for reward in REWARDS:
+        per_seed = curves(args.out, args.embodiment, reward)
+        if not per_seed:
+            lines.append(f"| {reward} | 0 | | not run | | |")
+            continue
+        n = min(len(c) for c in per_seed)
+        steps = np.array([s for s, _ in per_seed[0][:n]])
+        values = np.array([[v for _, v in c[:n]] for c in per_seed])
+        mean, std = values.mean(axis=0), values.std(axis=0)
+        ax.plot(steps, mean, label=f"{reward} ({len(per_seed)} seeds)")
+        ax.fill_between(steps, mean - std, mean + std, alpha=0.2)
+        reached = steps[np.flatnonzero(mean >= 0.8)]
+        first = f"{reached[0]:,}" if len(reached) else "not reached"
+        lines.append(
+            f"| {reward} | {len(per_seed)} | {steps[-1]:,} | {mean[-1]:.2f} +- {std[-1]:.2f} | "
+            f"{mean.max():.2f} | {first} |"
+        )
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("eval success (fraction of debris in the goal)")
+    ax.set_title(f"held-out {args.embodiment}: SAC with each reward")
+    ax.set_ylim(0, 1)
+    ax.legend()
+    fig.tight_layout()
+    figure = args.out / f"curves-{args.embodiment}.png"
+    fig.savefig(figure, dpi=120)
+    plt.close(fig)
+    return "\n".join(lines) + f"\n\n(figure: {figure})"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--embodiment", required=True)
+    parser.add_argument("--rewards", default=",".join(REWARDS))
+    parser.add_argument("--seeds", default="0,1,2")
+    parser.add_argument("--steps", type=int, default=250_000)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--pretrained", type=Path, default=Path("runs/quality"))
+    parser.add_argument("--out", type=Path, default=Path("runs/rl-science"))
+    parser.add_argument("--report", action="store_true")
+    args = parser.parse_args()
+    if not args.report:
+        cells = [(r, int(s)) for s in args.seeds.split(",") for r in args.rewards.split(",")]
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            for reward, seed, code in pool.map(lambda c: run_cell(args, *c), cells):
+                print(f"{reward} seed {seed}: exit {code}", flush=True)
+    print(report(args))
+
+
+if __name__ == "__main__":
+    main()
