@@ -9,6 +9,8 @@ synthetic videos long enough that every batch keeps T frames (a real dataset wit
 short videos gives smaller batches, so this is the worst case). One iteration is what
 the trainer does: draw a batch (videos, frames, per-video augmentation) -- "data" --
 then the forward of all B*T frames, the loss, backward and an Adam step -- "compute".
+"data" is split into "load" (choosing videos and frames, gathering them from the frame
+cache, uint8 -> float) and "augment".
 The trainer's own metrics carry the same split (``train/data_share``).
 """
 
@@ -21,12 +23,13 @@ import time
 import numpy as np
 import torch
 
+from xirl_core.algos.base import VideoBatch
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.data.frame_cache import CachedVideo, FrameCache
-from xirl_core.data.samplers import make_frame_sampler
+from xirl_core.data.samplers import make_frame_sampler, sample_videos
 from xirl_core.models.precision import FastEncoder, resolve_precision
-from xirl_core.train.batches import BatchSource
+from xirl_core.train.batches import BatchSource, gather_batch
 from xirl_core.train.factory import (
     build_algorithm,
     build_augment,
@@ -49,8 +52,8 @@ def synthetic_cache(size: int, frames: int, videos: int = 8) -> FrameCache:
     return FrameCache(videos=items, size=size, split="train", embodiments=("gripper",))
 
 
-def measure(config: PretrainConfig, iters: int, warmup: int = 2) -> tuple[float, float]:
-    """(s/iter in total, s/iter drawing the batch)."""
+def measure(config: PretrainConfig, iters: int, warmup: int = 2) -> tuple[float, float, float]:
+    """(s/iter in total, s/iter loading the batch's frames, s/iter augmenting them)."""
     device = torch.device("cpu")
     algo = build_algorithm(config)
     torch.manual_seed(0)
@@ -67,18 +70,29 @@ def measure(config: PretrainConfig, iters: int, warmup: int = 2) -> tuple[float,
         build_augment(config.augment),
         seed=0,
     )
-    data_time = 0.0
+    load_time = aug_time = 0.0
     for i in range(warmup + iters):
         if i == warmup:
-            start, data_time = time.perf_counter(), 0.0
+            start, load_time, aug_time = time.perf_counter(), 0.0, 0.0
         t0 = time.perf_counter()
-        batch = source.next(device)
-        data_time += time.perf_counter() - t0
+        # BatchSource.next, timed in its two halves: videos, frames and gathering...
+        videos = sample_videos(len(source.cache), source.videos_per_batch, source.rng)
+        idxs = source.sampler.sample(
+            source.cache.num_frames[videos], source.frames_per_video, source.rng
+        )
+        plain = gather_batch(source.cache, videos, idxs, device)
+        t1 = time.perf_counter()
+        # ... then the per-video augmentation.
+        frames = source.augment.batch(plain.frames, source.gen)
+        batch = VideoBatch(frames, plain.frame_idxs, plain.num_frames)
+        t2 = time.perf_counter()
+        load_time += t1 - t0
+        aug_time += t2 - t1
         loss = algo.compute_loss(forward, batch)["loss"]
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
-    return (time.perf_counter() - start) / iters, data_time / iters
+    return (time.perf_counter() - start) / iters, load_time / iters, aug_time / iters
 
 
 def main() -> None:
@@ -94,7 +108,7 @@ def main() -> None:
     print(f"torch {torch.__version__}, {args.threads} threads, {args.iters} timed iterations")
     print(
         f"{'preset':<7} {'encoder':<10} {'px':>4} {'BxT':>6} {'precision':>9} {'ch-last':>7} "
-        f"{'s/iter':>7} {'data':>6} {'compute':>8} {'data %':>6} {'frames/s':>9}"
+        f"{'s/iter':>7} {'load':>6} {'augment':>7} {'compute':>8} {'data %':>6} {'frames/s':>9}"
     )
     precisions = ["fp32", "bf16"] if args.precision == "both" else [args.precision]
     layouts = {"on": [True], "off": [False], "both": [True, False], None: [None]}
@@ -109,7 +123,8 @@ def main() -> None:
                 config = resolve_layers(
                     PretrainConfig, pretrain_preset(name), {"train": train}, sets=args.sets
                 )
-                total, data = measure(config, args.iters)
+                total, load, aug = measure(config, args.iters)
+                data = load + aug
                 d, m = config.data, config.model
                 frames = d.videos_per_batch * d.frames_per_video
                 shown = resolve_precision(config.train.precision, torch.device("cpu"))
@@ -117,7 +132,7 @@ def main() -> None:
                     f"{name:<7} {m.encoder:<10} {d.image_size:>4} "
                     f"{d.videos_per_batch}x{d.frames_per_video:<4} {shown:>9} "
                     f"{'on' if config.train.channels_last else 'off':>7} {total:>7.3f} "
-                    f"{data:>6.3f} {total - data:>8.3f} {100 * data / total:>5.1f}% "
+                    f"{load:>6.3f} {aug:>7.3f} {total - data:>8.3f} {100 * data / total:>5.1f}% "
                     f"{frames / total:>9.1f}",
                     flush=True,
                 )

@@ -30,6 +30,7 @@ from xirl_core.reward.model import RewardModel
 from xirl_core.train.factory import build_encoder
 
 RENDER_SIZE = {"cpu": 96, "paper": 384}
+ROUNDS = 3
 
 
 def rate(fn: Callable[[], object], frames: int, seconds: float) -> float:
@@ -47,7 +48,7 @@ def main() -> None:
     parser.add_argument("--presets", default="cpu,paper")
     parser.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
     parser.add_argument("--batches", default="1,8,64")
-    parser.add_argument("--seconds", type=float, default=2.0)
+    parser.add_argument("--seconds", type=float, default=1.0)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {args.threads} threads, CPU")
@@ -66,9 +67,13 @@ def main() -> None:
             render = RENDER_SIZE[name]
             frames = rng.integers(0, 256, (batch, render, render, 3), dtype=np.uint8)
             ready = preprocess_frames(frames, size)
-            full = rate(lambda f=frames, r=reward: r(f), batch, args.seconds)
-            with torch.no_grad():
-                bare = rate(lambda x=ready, e=embedder: e.encoder(x), batch, args.seconds)
+            full = bare = 0.0
+            for _ in range(ROUNDS):  # alternated, best of each: a shared CPU is noisy
+                full = max(full, rate(lambda f=frames, r=reward: r(f), batch, args.seconds))
+                with torch.no_grad():
+                    bare = max(
+                        bare, rate(lambda x=ready, e=embedder: e.encoder(x), batch, args.seconds)
+                    )
             overhead = 1.0 - full / bare
             print(
                 f"{name:<7} {config.model.encoder:<10} {render:>4}px {size:>3}px {batch:>5} "

@@ -1,14 +1,17 @@
 """SAC's pieces: the critic target (bootstrapping on truncation), the networks, one
-update, and the replay buffer."""
+update, bf16 precision, and the replay buffer."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import torch
+from pydantic import ValidationError
 
-from xirl_core.rl import SAC, ReplayBuffer, critic_target
-from xirl_core.rl.networks import DoubleCritic, SquashedGaussianActor, mlp
+from xirl_core.config.rl import SACConfig
+from xirl_core.models.precision import resolve_precision
+from xirl_core.rl import SAC, ReplayBuffer, critic_target, make_agent, networks
+from xirl_core.rl.networks import DoubleCritic, SquashedGaussianActor, mlp, mlp_forward
 
 OBS, ACT = 6, 2
 
@@ -45,9 +48,14 @@ def constant_q(critic, value: float) -> None:
             q[-1].bias.fill_(value)
 
 
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
 @pytest.mark.parametrize(("terminated", "bootstraps"), [(0.0, True), (1.0, False)])
-def test_update_bootstraps_unless_the_stored_flag_says_terminated(terminated, bootstraps):
-    agent = SAC(OBS, ACT, hidden_sizes=[8], discount=0.9, init_temperature=1e-6)
+def test_update_bootstraps_unless_the_stored_flag_says_terminated(
+    terminated, bootstraps, precision
+):
+    agent = SAC(
+        OBS, ACT, hidden_sizes=[8], discount=0.9, init_temperature=1e-6, precision=precision
+    )
     constant_q(agent.critic, 0.0)
     constant_q(agent.critic_target, 100.0)
     batch = filled_buffer().sample(32, np.random.default_rng(0))
@@ -167,6 +175,109 @@ def test_state_dict_round_trip_restores_the_agent():
     obs = np.ones((2, OBS), np.float32)
     np.testing.assert_array_equal(other.act(obs, True), agent.act(obs, True))
     assert other.alpha.item() == agent.alpha.item() and other.updates == 1
+
+
+# -- precision -------------------------------------------------------------------------------
+@pytest.fixture
+def one_thread():
+    """One torch thread: on a shared 2-core machine two can be ~10x slower."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def test_fused_bf16_layers_give_autocast_values_and_gradients():
+    torch.manual_seed(0)
+    net = mlp(OBS, [32, 32], 3)
+    with torch.no_grad():
+        for p in net.parameters():
+            p.normal_()  # non-zero biases too
+    x = torch.randn(16, OBS, requires_grad=True)
+    results = []
+    for forward in (net, lambda v: mlp_forward(net, v)):
+        net.zero_grad(set_to_none=True)
+        x.grad = None
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            out = forward(x)
+        assert out.dtype == torch.bfloat16  # the products ran in bf16
+        out.float().square().sum().backward()
+        results.append([out.detach().float(), x.grad, *(p.grad for p in net.parameters())])
+    if networks._LINEAR_POINTWISE is not None:  # a build with oneDNN: the fused layers ran
+        assert type(out.grad_fn).__name__ == "_LinearBF16Backward"
+    for a, b in zip(*results, strict=True):
+        assert b.dtype == torch.float32
+        torch.testing.assert_close(b, a, rtol=1e-2, atol=1e-2 * float(a.abs().max()))
+    with torch.no_grad():  # outside autocast: plain fp32
+        torch.testing.assert_close(mlp_forward(net, x), net(x), rtol=0, atol=0)
+
+
+def test_bf16_keeps_parameters_optimiser_state_and_metrics_fp32():
+    agent = SAC(OBS, ACT, hidden_sizes=[16], critic_target_update_every=1, precision="bf16")
+    metrics = agent.update(filled_buffer().sample(32, np.random.default_rng(0)))
+    assert {v.dtype for v in metrics.values()} == {torch.float32}
+    for module in (agent.actor, agent.critic, agent.critic_target):
+        assert {p.dtype for p in module.parameters()} == {torch.float32}
+    for opt in (agent.actor_opt, agent.critic_opt, agent.alpha_opt):
+        states = [t for st in opt.state.values() for t in st.values()]
+        assert states and {t.dtype for t in states} == {torch.float32}
+    assert agent.log_alpha.dtype == torch.float32
+    mu, log_std = agent.actor(torch.randn(4, OBS))
+    assert mu.dtype == log_std.dtype == torch.float32
+
+
+def learn_bandit(precision: str, updates: int = 150, seed: int = 0) -> float:
+    """One-step problem (terminated transitions): reward -|a - tanh(s[:A])|^2 from random
+    actions; returns the mean squared error of the learned deterministic action."""
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    n = 2048
+    obs = rng.standard_normal((n, OBS)).astype(np.float32)
+    actions = rng.uniform(-1, 1, (n, ACT)).astype(np.float32)
+    rewards = -np.square(actions - np.tanh(obs[:, :ACT])).sum(1)
+    buf = ReplayBuffer(n, OBS, ACT)
+    buf.add(obs, actions, rewards, obs, np.ones(n))
+    agent = SAC(
+        OBS, ACT, hidden_sizes=[32, 32], lr=3e-3, init_temperature=0.01, precision=precision
+    )
+    for _ in range(updates):
+        agent.update(buf.sample(64, rng))
+    test = rng.standard_normal((512, OBS)).astype(np.float32)
+    best = np.tanh(test[:, :ACT])
+    return float(np.square(agent.act(test, deterministic=True) - best).sum(1).mean())
+
+
+@pytest.mark.usefixtures("one_thread")
+def test_bf16_learns_a_bandit_as_fp32_does():
+    fp32, bf16 = learn_bandit("fp32"), learn_bandit("bf16")
+    # A uniform random policy scores ~1.45 here; both reach ~0.025.
+    assert fp32 < 0.1 and bf16 < 0.1
+    assert abs(bf16 - fp32) < 0.05
+
+
+def test_make_agent_resolves_the_configured_precision():
+    cpu = torch.device("cpu")
+    for name in ("fp32", "bf16", "auto"):
+        agent = make_agent(SACConfig(hidden_sizes=[8], precision=name), OBS, ACT, cpu)
+        assert agent.precision == resolve_precision(name, cpu)
+    assert SACConfig().precision == "auto"
+    with pytest.raises(ValidationError, match="precision"):
+        SACConfig(precision="fp16")
+
+
+def test_loading_an_unfused_optimiser_state_keeps_the_fused_adam():
+    agent = SAC(OBS, ACT, hidden_sizes=[8])
+    agent.update(filled_buffer().sample(16, np.random.default_rng(0)))
+    state = agent.state_dict()
+    for name in ("actor_opt", "critic_opt", "alpha_opt"):  # as checkpoint format 1 wrote
+        for group in state[name]["param_groups"]:
+            group["fused"], group["foreach"] = None, None
+    other = SAC(OBS, ACT, hidden_sizes=[8])
+    other.load_state_dict(state)
+    for opt in (other.actor_opt, other.critic_opt, other.alpha_opt):
+        assert all(g["fused"] is True for g in opt.param_groups)
+    other.update(filled_buffer().sample(16, np.random.default_rng(1)))
+    assert other.updates == 2
 
 
 # -- replay buffer ---------------------------------------------------------------------------

@@ -45,6 +45,7 @@ def test_smoke_every_reward_kind_writes_the_run_folder(tmp_path, kind):
         "metadata.json",
         "metrics.jsonl",
         "checkpoints",
+        "videos",  # eval_videos (default 2) per evaluation
     }
     assert RLConfig.load_yaml(out / "config.yaml") == tiny(reward=kind)
     meta = json.loads((out / "metadata.json").read_text())

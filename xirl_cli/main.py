@@ -6,7 +6,14 @@ import sys
 
 import typer
 
-from xirl_cli.commands import collect, embed_goal, eval_alignment, pretrain, visualize
+from xirl_cli.commands import (
+    collect,
+    embed_goal,
+    eval_alignment,
+    pretrain,
+    train_rl,
+    visualize,
+)
 from xirl_core import __version__
 
 app = typer.Typer(
@@ -37,6 +44,7 @@ app.command("collect")(collect.collect)
 app.command("pretrain")(pretrain.pretrain)
 app.command("embed-goal")(embed_goal.embed_goal)
 app.command("eval-alignment")(eval_alignment.eval_alignment)
+app.command("train-rl")(train_rl.train_rl)
 app.add_typer(visualize.app, name="visualize")
 
 

@@ -13,20 +13,11 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
-from xirl_cli.errors import fail, user_errors
+from xirl_cli.errors import user_errors
+from xirl_cli.runs import RunBar, interruptible, refuse_existing, resume_base
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, default_preset, pretrain_preset
-
-EXIT_INTERRUPTED = 130
 
 
 def default_out(config: PretrainConfig) -> Path:
@@ -42,37 +33,20 @@ def default_out(config: PretrainConfig) -> Path:
 
 
 class PretrainProgress:
-    """A rich bar over iterations: loss, iterations/s, and the latest validation."""
+    """The bar over iterations: loss, iterations/s, and the latest validation."""
 
     def __init__(self, config: PretrainConfig, console: Console) -> None:
         self.holdout = config.data.holdout
-        self.progress = Progress(
-            TextColumn("pretrain"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[loss]}"),
-            TextColumn("{task.fields[speed]}"),
-            TextColumn("{task.fields[valid]}"),
-            TimeElapsedColumn(),
-            TimeRemainingColumn(),
-            console=console,
-        )
-        self.task = self.progress.add_task(
-            "pretrain", total=config.train.max_iters, loss="", speed="", valid=""
-        )
-        self.started = False
+        self.bar = RunBar("pretrain", config.train.max_iters, ("loss", "speed", "valid"), console)
 
     def __call__(self, record: dict[str, Any]) -> None:
-        if not self.started:
-            self.progress.start()
-            self.started = True
         fields: dict[str, str] = {}
         if "train/loss" in record:
             fields["loss"] = f"loss {record['train/loss']:.4f}"
             fields["speed"] = f"{1.0 / max(record['train/s_per_iter'], 1e-9):.2f} it/s"
-        if "valid/loss" in record or any(k.startswith("valid/") for k in record):
+        if any(k.startswith("valid/") for k in record):
             fields["valid"] = self.describe_valid(record)
-        self.progress.update(self.task, completed=record["iter"], **fields)
+        self.bar.update(record["iter"], **fields)
 
     def describe_valid(self, record: dict[str, Any]) -> str:
         parts = []
@@ -81,10 +55,6 @@ class PretrainProgress:
         if self.holdout and f"valid/tau_cross/{self.holdout}" in record:
             parts.append(f"tau {self.holdout}x {record[f'valid/tau_cross/{self.holdout}']:.3f}")
         return " ".join(parts)
-
-    def stop(self) -> None:
-        if self.started:
-            self.progress.stop()
 
 
 def resolve_config(
@@ -176,20 +146,10 @@ def pretrain(
     console = Console(stderr=True)
     with user_errors(as_settings=True):
         flags = shorthand_layer(data, holdout, embodiments, algo, max_iters, device)
-        if resume and out is None:
-            fail("--resume needs --out, the run folder to continue")
-        resume_from = out if resume else None
-        if resume_from is not None and not (resume_from / "config.yaml").is_file():
-            fail(f"nothing to resume: {resume_from} holds no run (no config.yaml)")
-        if resume_from is not None and preset is not None:
-            fail("--preset cannot change a run being resumed; drop it, or use another --out")
+        resume_from = resume_base(out, preset) if resume else None
         config = resolve_config(preset, config_file, flags, sets or [], resume_from)
         run_dir = out if out is not None else default_out(config)
-        if not resume and (run_dir / "config.yaml").is_file():
-            fail(
-                f"{run_dir} already holds a run; add --resume to continue it, "
-                "or choose another --out"
-            )
+        refuse_existing(run_dir, resume)
         typer.echo(f"run: {run_dir}  (preset {config.preset or 'none'})", err=True)
         progress = PretrainProgress(config, console)
         from xirl_core.train import pretrain as run_pretrain  # torch loads only now
@@ -197,18 +157,8 @@ def pretrain(
         def note(text: str) -> None:
             console.print(text, markup=False, highlight=False)
 
-        try:
+        with interruptible("pretrain", run_dir, progress.bar):
             run_pretrain(config, run_dir, on_log=progress, on_note=note)
-        except KeyboardInterrupt:
-            progress.stop()
-            typer.echo(
-                f"interrupted: the last checkpoint is kept; continue with "
-                f"`xirl pretrain --resume --out {run_dir}`",
-                err=True,
-            )
-            raise typer.Exit(EXIT_INTERRUPTED) from None
-        finally:
-            progress.stop()
     print_summary(run_dir, config)
 
 

@@ -1,11 +1,18 @@
-"""Settings of ``xirl collect``: which demos to generate, how, and where to write them."""
+"""Settings of ``xirl collect``: which demos to generate, how, and where to write them.
+
+``policy`` is a name of ``xmagical.experts.POLICIES`` or ``checkpoint:PATH``, a trained
+SAC policy (``xirl_core.rl.policy_player``). A checkpoint is checked here (the path
+exists, is an RL run with a checkpoint) and stored as ``checkpoint:`` + the absolute
+path of its checkpoint file; it collects its run's embodiment only, which is also the
+default of ``embodiments`` then.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BeforeValidator, Field
+from pydantic import BeforeValidator, Field, ValidationInfo, field_validator, model_validator
 
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import (
@@ -19,9 +26,31 @@ from xirl_core.config.fields import (
 )
 from xmagical.experts import POLICIES
 
+CHECKPOINT_PREFIX = "checkpoint:"  # see xirl_core.rl.policy_player
+
+
+def is_checkpoint_policy(value: Any) -> bool:
+    """Whether a policy value names a trained SAC policy (``checkpoint:PATH``)."""
+    return isinstance(value, str) and value.strip().lower().startswith(CHECKPOINT_PREFIX)
+
+
+def locate_policy_checkpoint(value: str):
+    """The ``PolicyCheckpoint`` of a ``checkpoint:PATH`` value; ValueError (one line) if
+    PATH is no RL run with a checkpoint."""
+    # Imported here: it brings in torch, which the other policies never need.
+    from xirl_core.errors import XirlError
+    from xirl_core.rl.policy_player import checkpoint_path, locate_checkpoint
+
+    try:
+        return locate_checkpoint(checkpoint_path(value))
+    except XirlError as exc:
+        raise ValueError(str(exc)) from None
+
 
 def _policy(value: Any) -> str:
-    return canonical_name("policy", value, list(POLICIES))
+    if is_checkpoint_policy(value):
+        return locate_policy_checkpoint(value).policy_name
+    return canonical_name("policy", value, [*POLICIES, f"{CHECKPOINT_PREFIX}PATH"])
 
 
 PolicyName = Annotated[str, BeforeValidator(_policy)]
@@ -58,17 +87,25 @@ class CollectConfig(XirlConfig):
     )
     policy: PolicyName = Field(
         "scripted",
-        description="scripted (the embodiment's expert; keeps solved demos only) or random "
-        "(keeps every episode).",
+        description="scripted (the embodiment's expert; keeps solved demos only), random "
+        "(keeps every episode) or checkpoint:PATH (the deterministic SAC policy of the RL "
+        "run folder PATH, for its embodiment only; keeps solved demos only).",
     )
     noise: float = Field(
-        0.1, ge=0.0, le=1.0, description="Expert action noise level; 0 = deterministic expert."
+        0.1,
+        ge=0.0,
+        le=1.0,
+        description="Expert action noise level; 0 = deterministic expert (not used by "
+        "checkpoint policies).",
     )
     max_steps: int = Field(
         300, ge=1, description="Step cap of one episode while collecting (the task never ends)."
     )
     max_attempts: int = Field(
-        20, ge=1, description="Episodes tried per demo before giving it up (scripted policy)."
+        20,
+        ge=1,
+        description="Episodes tried per demo before giving it up (scripted and checkpoint "
+        "policies).",
     )
     format: VideoFormat = Field(
         "png", description="png (a folder of frames per demo) or mp4 (one video file per demo)."
@@ -78,6 +115,39 @@ class CollectConfig(XirlConfig):
         False, description="Delete an existing dataset in --out first, whatever its settings."
     )
 
+    @model_validator(mode="before")
+    @classmethod
+    def _checkpoint_embodiment_default(cls, data: Any) -> Any:
+        """A checkpoint policy collects its run's embodiment unless told otherwise."""
+        if isinstance(data, dict) and "embodiments" not in data:
+            if is_checkpoint_policy(data.get("policy")):
+                try:
+                    emb = locate_policy_checkpoint(data["policy"]).embodiment
+                except ValueError:
+                    return data  # the policy field reports it
+                data = {**data, "embodiments": [emb]}
+        return data
+
+    @field_validator("policy")
+    @classmethod
+    def _checkpoint_fits_embodiments(cls, value: str, info: ValidationInfo) -> str:
+        embodiments = info.data.get("embodiments")  # absent when they were invalid
+        if not is_checkpoint_policy(value) or embodiments is None:
+            return value
+        ckpt = locate_policy_checkpoint(value)
+        if list(embodiments) != [ckpt.embodiment]:
+            raise ValueError(
+                f"RL run {ckpt.run_dir} is a {ckpt.embodiment} policy: it can collect "
+                f"{ckpt.embodiment} only, not {','.join(embodiments)} "
+                f"(set embodiments to {ckpt.embodiment} or leave them out)"
+            )
+        return value
+
     def generator_settings(self) -> dict[str, Any]:
-        """The settings a dataset folder must keep for its demos to stay comparable."""
-        return {k: v for k, v in self.to_dict().items() if k not in RUN_ONLY_FIELDS}
+        """The settings a dataset folder must keep for its demos to stay comparable; with
+        a checkpoint policy also ``policy_sha256``, the checkpoint file's digest, so
+        demos of a retrained policy are not mixed into the same folder."""
+        settings = {k: v for k, v in self.to_dict().items() if k not in RUN_ONLY_FIELDS}
+        if is_checkpoint_policy(self.policy):
+            settings["policy_sha256"] = locate_policy_checkpoint(self.policy).digest()
+        return settings

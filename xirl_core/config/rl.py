@@ -8,7 +8,7 @@ paper, and why:
 
 | field        | cpu     | paper      | why                                                     |
 |--------------|---------|------------|---------------------------------------------------------|
-| hidden_sizes | 256,256 | 1024,1024  | ~10x fewer flops per update (benchmarks/sac_speed.py)   |
+| hidden_sizes | 256,256 | 1024,1024  | ~10x fewer flops per update (benchmarks/rl_throughput.py) |
 | batch_size   | 256     | 1024       | same                                                    |
 | lr           | 3e-4    | 1e-4       | the common SAC rate for 256-wide nets (Haarnoja 2018)   |
 | eval_episodes| 10      | 50         | evaluation time; the score is a mean of 1/3 steps       |
@@ -23,6 +23,7 @@ from pydantic import BeforeValidator, Field, model_validator
 
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import EmbodimentName, Seed, VariantName, canonical_name
+from xirl_core.errors import XirlError
 
 Device = Literal["cpu", "cuda", "auto"]
 
@@ -96,6 +97,12 @@ class SACConfig(XirlConfig):
     actor_update_every: int = Field(
         1, ge=1, description="Update actor and temperature every this many updates (ref code: 1)."
     )
+    precision: Literal["auto", "fp32", "bf16"] = Field(
+        "auto",
+        description="Arithmetic of the networks' forward and backward passes during updates: "
+        "bf16 (autocast; parameters, Adam, losses and log-probs stay fp32), fp32, or auto "
+        "(bf16 on a CPU with bf16 matrix units, fp32 elsewhere; reference: fp32).",
+    )
 
     @model_validator(mode="after")
     def _check_ranges(self) -> SACConfig:
@@ -112,6 +119,9 @@ class RLConfig(XirlConfig):
 
     embodiment: EmbodimentName = Field(
         description="Embodiment that learns (gripper, shortstick, mediumstick, longstick)."
+    )
+    preset: Literal["paper", "cpu"] | None = Field(
+        None, description="The preset the settings came from (paper or cpu), as recorded."
     )
     variant: VariantName = Field(
         "TestLayout", description="X-MAGICAL task variant of training and evaluation envs."
@@ -165,6 +175,16 @@ class RLConfig(XirlConfig):
     eval_episodes: int = Field(
         10, ge=1, le=1000, description="Episodes per evaluation, deterministic actions (paper: 50)."
     )
+    eval_videos: int = Field(
+        2,
+        ge=0,
+        le=50,
+        description="Evaluation episodes recorded as videos/step_<step>_ep<j>.mp4 at each "
+        "evaluation (the first ones); 0 = none.",
+    )
+    video_size: int = Field(
+        128, ge=16, le=1024, description="Side of the evaluation videos' frames, in pixels."
+    )
     log_every: int = Field(
         1000, ge=1, description="Write train/ metrics every this many env transitions."
     )
@@ -207,6 +227,8 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
         "device",
         "torch_threads",
         "reward_run",
+        "eval_videos",
+        "video_size",
     }
 )
 
@@ -224,13 +246,31 @@ PAPER_STEPS: dict[str, int] = {
 }
 
 
-def rl_preset(name: str, embodiment: str, **overrides: Any) -> RLConfig:
-    """A named RLConfig: ``cpu`` (the defaults) or ``paper`` (the paper's SAC, steps and
-    50 eval episodes); ``overrides`` are further fields, validated like the rest."""
-    name = canonical_name("preset", name, list(SAC_PRESETS))
-    base: dict[str, Any] = {"embodiment": embodiment, "sac": SAC_PRESETS[name].to_dict()}
-    if name == "paper":
+# The cpu preset's changes to the defaults, measured in first light (docs/first-light.md):
+# updates are the bottleneck on a CPU (about 100/s), so half an update per transition
+# doubles the env steps per second and still learns; 2000 random steps fill the buffer
+# enough; 20 evaluation episodes keep the curves' noise below the seeds'.
+CPU_OVERRIDES: dict[str, Any] = {"updates_per_step": 0.5, "seed_steps": 2000, "eval_episodes": 20}
+
+
+def rl_preset_layer(name: str, embodiment: str) -> dict[str, Any]:
+    """The settings preset ``name`` gives an RL run of ``embodiment``, as a config layer:
+    ``cpu`` (the cpu SAC and ``CPU_OVERRIDES``) or ``paper`` (the spec's SAC, its steps
+    for the embodiment, 50 evaluation episodes)."""
+    try:
+        name = canonical_name("preset", name, list(SAC_PRESETS))
         emb = canonical_name("embodiment", embodiment, list(PAPER_STEPS))
-        base.update(steps=PAPER_STEPS[emb], eval_episodes=50)
-    base.update(overrides)
-    return RLConfig.model_validate(base)
+    except ValueError as exc:
+        raise XirlError(str(exc)) from None
+    layer: dict[str, Any] = {"embodiment": emb, "preset": name, "sac": SAC_PRESETS[name].to_dict()}
+    if name == "paper":
+        layer.update(steps=PAPER_STEPS[emb], eval_episodes=50)
+    else:
+        layer.update(CPU_OVERRIDES)
+    return layer
+
+
+def rl_preset(name: str, embodiment: str, **overrides: Any) -> RLConfig:
+    """A named RLConfig (``rl_preset_layer``); ``overrides`` are further fields,
+    validated like the rest."""
+    return RLConfig.model_validate({**rl_preset_layer(name, embodiment), **overrides})

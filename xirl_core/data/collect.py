@@ -6,6 +6,11 @@ that demo, each seeded by ``attempt_seeds(seed, embodiment, i, attempt)``; its s
 generator settings, so the files do not depend on the number of workers, on the order
 in which demos finish, or on interruptions: a rerun keeps the complete demos and
 produces the missing ones.
+
+Policies: ``scripted`` and ``random`` (``xmagical.experts.make_policy``, a fresh one per
+attempt) or ``checkpoint:PATH``, a trained SAC policy (``xirl_core.rl.policy_player``),
+loaded once per process on its first demo (so worker processes load it themselves).
+Only ``random`` keeps unsolved episodes.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from typing import Any, Literal
 import gymnasium as gym
 
 from xirl_core.config.base import settings_diff
-from xirl_core.config.collect import CollectConfig
+from xirl_core.config.collect import CollectConfig, is_checkpoint_policy
 from xirl_core.config.fields import SPLITS
 from xirl_core.data.manifest import (
     build_manifest,
@@ -34,7 +39,7 @@ from xirl_core.data.rollout import make_collect_env, run_episode
 from xirl_core.data.seeding import attempt_seeds, split_of
 from xirl_core.data.store import FAILED_DIR, DemoInfo, DemoStore, FailedDemo
 from xirl_core.errors import CollectError
-from xmagical.experts import make_policy
+from xmagical.experts import Policy, make_policy
 
 # The random baseline is a diagnostic: its episodes are the point, solved or not.
 POLICIES_KEEPING_FAILURES = frozenset({"random"})
@@ -112,6 +117,7 @@ class DemoGenerator:
         self.spec = spec
         self.store = DemoStore(Path(spec.root), spec.fmt)
         self._envs: dict[str, gym.Env] = {}
+        self._checkpoint_policy: Policy | None = None
 
     def _env(self, embodiment: str) -> gym.Env:
         env = self._envs.get(embodiment)
@@ -121,6 +127,25 @@ class DemoGenerator:
             self._envs[embodiment] = env
         return env
 
+    def _policy(self, embodiment: str) -> Policy:
+        """The policy of one attempt: a fresh expert, or the checkpoint policy loaded on
+        first use (its ``reset`` starts each episode afresh)."""
+        s = self.spec
+        if not is_checkpoint_policy(s.policy):
+            return make_policy(s.policy, embodiment, s.noise)
+        if self._checkpoint_policy is None:
+            # Imported here: torch is needed by checkpoint policies only.
+            from xirl_core.rl.policy_player import checkpoint_path, load_checkpoint_policy
+
+            self._checkpoint_policy = load_checkpoint_policy(checkpoint_path(s.policy))
+        policy = self._checkpoint_policy
+        if getattr(policy, "embodiment", embodiment) != embodiment:
+            raise CollectError(
+                f"policy {s.policy} is a {policy.embodiment} policy; it cannot collect "
+                f"{embodiment} demos"
+            )
+        return policy
+
     def generate(self, embodiment: str, index: int) -> DemoEvent:
         """Try up to ``max_attempts`` episodes; write the first kept one, else a failure."""
         s = self.spec
@@ -129,7 +154,7 @@ class DemoGenerator:
         keep_any = s.policy in POLICIES_KEEPING_FAILURES
         for attempt in range(s.max_attempts):
             seeds = attempt_seeds(s.seed, embodiment, index, attempt)
-            policy = make_policy(s.policy, embodiment, s.noise)
+            policy = self._policy(embodiment)
             episode = run_episode(
                 env,
                 policy,
@@ -194,6 +219,10 @@ def _init_worker(spec: GeneratorSpec) -> None:
     import cv2
 
     cv2.setNumThreads(1)  # one process per core already; more threads only contend
+    if is_checkpoint_policy(spec.policy):  # the actor's forward passes, likewise
+        import torch
+
+        torch.set_num_threads(1)
     _WORKER = DemoGenerator(spec)
 
 
@@ -263,6 +292,22 @@ def _check_or_wipe(root: Path, settings: dict[str, Any], overwrite: bool) -> Non
         )
 
 
+def _check_policy(config: CollectConfig) -> None:
+    """Load a checkpoint policy once before anything is written, so a damaged file or
+    one that does not fit the embodiment fails up front (workers load their own)."""
+    if not is_checkpoint_policy(config.policy):
+        return
+    from xirl_core.rl.policy_player import checkpoint_path, load_checkpoint_policy
+
+    policy = load_checkpoint_policy(checkpoint_path(config.policy))
+    wrong = [e for e in config.embodiments if e != policy.embodiment]
+    if wrong:
+        raise CollectError(
+            f"policy {config.policy} is a {policy.embodiment} policy; it cannot collect "
+            f"{', '.join(wrong)} demos"
+        )
+
+
 # -- the command -----------------------------------------------------------------------
 def collect_dataset(
     config: CollectConfig, on_event: Callable[[DemoEvent], None] | None = None
@@ -275,6 +320,7 @@ def collect_dataset(
     what is on disk. ``on_event`` is called in the calling process once per demo.
     """
     root = Path(config.out)
+    _check_policy(config)
     settings = config.generator_settings()
     _make_writable_folder(root)
     with _folder_lock(root):

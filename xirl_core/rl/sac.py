@@ -7,18 +7,30 @@ One ``update`` per call: the critics every call; the actor and the temperature e
 Bootstrapping (spec xirl.md, FIX): the critic target is cut only by a real
 termination. A time-limit truncation is no end of the task, so its transition is stored
 with ``terminated = 0`` and bootstraps from Q(s_{t+1}) like any other.
+
+Speed without changing the algorithm (benchmarks/rl_throughput.py): with
+``precision="bf16"`` the networks' forward passes in ``update`` (critic, target critic,
+actor) run under bf16 autocast, which on a CPU with AMX units makes the paper's
+2 x 1024 networks several times faster; parameters, Adam states, the critic target,
+the losses, log-probabilities and the temperature stay fp32 (``networks`` casts every
+output back). ``act`` stays fp32: on a few observations it is as fast and exact. The
+Adam optimisers are the fused (single-kernel) ones, and the actor and temperature
+losses share one backward pass (their gradients do not mix: each uses the other's
+value detached).
 """
 
 from __future__ import annotations
 
 import copy
 import math
+from contextlib import AbstractContextManager
 from typing import Any
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
+from xirl_core.models.precision import resolve_precision
 from xirl_core.rl.buffer import Batch
 from xirl_core.rl.networks import DoubleCritic, SquashedGaussianActor
 
@@ -37,7 +49,12 @@ def critic_target(
 
 
 class SAC:
-    """Actor, two critics and their targets, log-temperature, and their Adam optimisers."""
+    """Actor, two critics and their targets, log-temperature, and their Adam optimisers.
+
+    ``precision``: ``fp32``, ``bf16`` or ``auto`` (bf16 on a CPU with bf16 matrix units,
+    fp32 elsewhere: ``models.precision.resolve_precision``); the resolved value is
+    ``self.precision``.
+    """
 
     def __init__(
         self,
@@ -57,8 +74,10 @@ class SAC:
         critic_target_update_every: int = 2,
         actor_update_every: int = 1,
         device: str | torch.device = "cpu",
+        precision: str = "fp32",
     ) -> None:
         self.device = torch.device(device)
+        self.precision = resolve_precision(precision, self.device)
         self.action_dim = int(action_dim)
         self.discount = float(discount)
         self.tau = float(tau)
@@ -76,10 +95,20 @@ class SAC:
         self.log_alpha = torch.tensor(
             math.log(init_temperature), dtype=torch.float32, device=self.device, requires_grad=True
         )
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=lr, betas=betas)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=lr, betas=betas)
-        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=lr, betas=betas)
+        # Fused Adam: one kernel per step instead of ~10 per parameter (5x faster on
+        # the paper's networks on a CPU); the same update rule.
+        self._fused = self.device.type in ("cpu", "cuda")
+        adam: dict[str, Any] = {"lr": lr, "betas": betas, "fused": self._fused or None}
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), **adam)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), **adam)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], **adam)
         self.updates = 0
+
+    def _autocast(self) -> AbstractContextManager:
+        """bf16 autocast of the networks' forward passes, or nothing (fp32)."""
+        return torch.autocast(
+            self.device.type, dtype=torch.bfloat16, enabled=self.precision == "bf16"
+        )
 
     @property
     def alpha(self) -> torch.Tensor:
@@ -117,14 +146,16 @@ class SAC:
 
     def _update_critic(
         self, obs, actions, rewards, next_obs, terminated, alpha
-    ) -> dict[str, float]:
+    ) -> dict[str, torch.Tensor]:
         with torch.no_grad():
-            next_actions, next_log_prob = self.actor.sample(next_obs)
-            tq1, tq2 = self.critic_target(next_obs, next_actions)
+            with self._autocast():  # the networks' outputs come back fp32
+                next_actions, next_log_prob = self.actor.sample(next_obs)
+                tq1, tq2 = self.critic_target(next_obs, next_actions)
             target = critic_target(
                 rewards, terminated, torch.min(tq1, tq2), next_log_prob, alpha, self.discount
             )
-        q1, q2 = self.critic(obs, actions)
+        with self._autocast():
+            q1, q2 = self.critic(obs, actions)
         loss = F.mse_loss(q1, target) + F.mse_loss(q2, target)
         self.critic_opt.zero_grad(set_to_none=True)
         loss.backward()
@@ -135,24 +166,29 @@ class SAC:
         # The critics are constants here: no gradient is computed for them.
         self.critic.requires_grad_(False)
         try:
-            actions, log_prob = self.actor.sample(obs)
-            q1, q2 = self.critic(obs, actions)
-            actor_loss = (self.alpha.detach() * log_prob - torch.min(q1, q2)).mean()
-            self.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
-            self.actor_opt.step()
+            with self._autocast():
+                actions, log_prob = self.actor.sample(obs)
+                q1, q2 = self.critic(obs, actions)
         finally:
             self.critic.requires_grad_(True)
+        actor_loss = (self.alpha.detach() * log_prob - torch.min(q1, q2)).mean()
         metrics = {
             "train/actor_loss": actor_loss.detach(),
             "train/entropy": -log_prob.detach().mean(),
         }
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss = actor_loss
         if self.learn_temperature:
+            # Its own gradient only reaches log_alpha (log_prob is detached), and the
+            # actor loss's only the actor (alpha is detached): one backward for both.
             alpha_loss = (self.alpha * (-log_prob.detach() - self.target_entropy)).mean()
             self.alpha_opt.zero_grad(set_to_none=True)
-            alpha_loss.backward()
-            self.alpha_opt.step()
+            loss = actor_loss + alpha_loss
             metrics["train/alpha_loss"] = alpha_loss.detach()
+        loss.backward()
+        self.actor_opt.step()
+        if self.learn_temperature:
+            self.alpha_opt.step()
         return metrics
 
     @torch.no_grad()
@@ -181,7 +217,11 @@ class SAC:
         self.critic_target.load_state_dict(state["critic_target"])
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"].to(self.device))
-        self.actor_opt.load_state_dict(state["actor_opt"])
-        self.critic_opt.load_state_dict(state["critic_opt"])
-        self.alpha_opt.load_state_dict(state["alpha_opt"])
+        for name in ("actor_opt", "critic_opt", "alpha_opt"):
+            opt = getattr(self, name)
+            opt.load_state_dict(state[name])
+            # A saved param group carries the saving run's implementation flags
+            # (checkpoint format 1 was written by the unfused Adam): keep this run's.
+            for group in opt.param_groups:
+                group["fused"], group["foreach"] = self._fused or None, None
         self.updates = int(state["updates"])

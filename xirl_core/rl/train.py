@@ -29,11 +29,12 @@ import torch
 from xirl_core.config.rl import RLConfig, SACConfig
 from xirl_core.devices import resolve_device
 from xirl_core.errors import XirlError
+from xirl_core.models.precision import resolve_precision
 from xirl_core.rl.buffer import ReplayBuffer
 from xirl_core.rl.checkpoint import load_checkpoint, save_checkpoint
 from xirl_core.rl.collector import Collector, EpisodeEnd
 from xirl_core.rl.envs import EnvBatch, make_rl_env
-from xirl_core.rl.evaluate import evaluate
+from xirl_core.rl.evaluate import evaluate, remove_stale_videos, video_name, write_eval_video
 from xirl_core.rl.metrics import MetricsLog
 from xirl_core.rl.rewards import LEARNED_KINDS, FrameReward, RewardSource, make_reward_source
 from xirl_core.rl.run_folder import CHECKPOINT_DIR, METRICS_FILE, prepare_run_dir, write_metadata
@@ -43,6 +44,9 @@ from xirl_core.rl.seeding import derive_seed, learner_rng
 # Evaluation episodes run side by side on at most this many envs (one forward pass
 # per step); 64 holds the paper's 50 in one round.
 MAX_EVAL_ENVS = 64
+# Videos of the first ``eval_videos`` episodes of each evaluation:
+# videos/step_{step:07d}_ep{j}.mp4 (evaluate.video_name).
+VIDEOS_DIR = "videos"
 CHECKPOINT_FORMAT = 1
 
 LogCallback = Callable[[dict[str, Any]], None]
@@ -77,6 +81,7 @@ def make_agent(config: SACConfig, obs_dim: int, action_dim: int, device: torch.d
         critic_target_update_every=config.critic_target_update_every,
         actor_update_every=config.actor_update_every,
         device=device,
+        precision=resolve_precision(config.precision, device),
     )
 
 
@@ -175,6 +180,7 @@ class _Run:
             if self.buffer.capacity < self.capacity:  # the run was given more steps
                 self.buffer = self.buffer.resized(self.capacity)
         self.metrics.truncate_after(self.progress.env_steps if loaded is not None else -1)
+        remove_stale_videos(self.out_dir / VIDEOS_DIR)  # a crash mid-write leaves these
         self._wall_before = self.progress.wall_time
         self._start = time.perf_counter()
         return loaded is not None
@@ -228,7 +234,20 @@ class _Run:
         def policy(obs: np.ndarray) -> np.ndarray:
             return self.agent.act(obs, deterministic=True)
 
-        result = evaluate(policy, self.eval_envs, self.eval_seeds)
+        step = self.progress.env_steps
+        videos = self.out_dir / VIDEOS_DIR
+
+        def on_video(j: int, frames: np.ndarray) -> None:
+            write_eval_video(videos / video_name(step, j), frames)
+
+        result = evaluate(
+            policy,
+            self.eval_envs,
+            self.eval_seeds,
+            record=self.config.eval_videos,
+            video_size=self.config.video_size,
+            on_video=on_video,
+        )
         self.progress.last_eval = self.progress.env_steps
         self.log(result)
 

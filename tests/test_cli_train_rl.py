@@ -1,0 +1,119 @@
+"""``xirl train-rl`` from the command line: presets, the learned reward's run checks,
+default folders, resuming, and one-line errors that write nothing."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from test_pretrain import tiny_config  # noqa: E402 (tests share the tiny config)
+from typer.testing import CliRunner
+
+from xirl_cli.main import app
+from xirl_core.config.rl import RLConfig
+from xirl_core.reward import embed_goal
+from xirl_core.rl import read_metrics
+from xirl_core.train import write_untrained_run
+
+TINY = [
+    "--steps", "48",
+    "--eval-every", "48",
+    "--eval-episodes", "1",
+    "--set", "seed_steps=16",
+    "--set", "num_envs=4",
+    "--set", "max_episode_steps=12",
+    "--set", "log_every=16",
+    "--set", "eval_videos=1",
+    "--set", "video_size=32",
+    "--set", "sac.hidden_sizes=[16, 16]",
+    "--set", "sac.batch_size=8",
+    "--set", "device=cpu",
+]  # fmt: skip
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(app, ["train-rl", *args])
+
+
+@pytest.fixture(scope="module")
+def tcc_run(tiny_dataset, tmp_path_factory):
+    """A pretraining run with its goal, where `xirl pretrain --holdout longstick` puts it."""
+    root = tmp_path_factory.mktemp("cwd")
+    run = write_untrained_run(
+        tiny_config(tiny_dataset), root / "runs/pretrain/tcc-holdout-longstick"
+    )
+    embed_goal(run)
+    return root
+
+
+def test_env_reward_run_with_default_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = invoke("--embodiment", "longstick", "--reward", "env", "--seed", "3", *TINY)
+    assert result.exit_code == 0, result.output
+    run = tmp_path / "runs/rl/env-longstick-s3"
+    config = RLConfig.load_yaml(run / "config.yaml")
+    assert config.preset == "cpu" and config.reward == "env" and config.seed == 3
+    assert config.updates_per_step == 0.5  # the cpu preset's layer over the defaults
+    records = read_metrics(run / "metrics.jsonl")
+    assert all("step" in r for r in records)
+    evals = [r for r in records if "eval/success" in r]
+    assert [r["step"] for r in evals] == [48] and 0.0 <= evals[0]["eval/success"] <= 1.0
+    assert (run / "videos" / "step_0000048_ep0.mp4").is_file()
+    assert "final eval success" in result.stdout
+
+
+def test_learned_reward_defaults_to_the_pretraining_runs_folder(tcc_run, monkeypatch):
+    monkeypatch.chdir(tcc_run)
+    result = invoke("--embodiment", "longstick", "--reward", "xirl", "--env-reward-weight", "2",
+                    *TINY)  # fmt: skip
+    assert result.exit_code == 0, result.output
+    config = RLConfig.load_yaml(tcc_run / "runs/rl/xirl-longstick-s0/config.yaml")
+    assert config.reward == "learned+env" and config.env_reward_weight == 2.0
+    assert config.reward_run.as_posix() == "runs/pretrain/tcc-holdout-longstick"
+
+
+def test_paper_preset_takes_the_spec_steps():
+    from xirl_cli.commands.train_rl import resolve_config
+
+    config = resolve_config("mediumstick", "env", None, None, None, None, "paper", None, [],
+                            None, None, None, None, False)  # fmt: skip
+    assert config.preset == "paper" and config.steps == 250_000 and config.eval_episodes == 50
+    assert config.sac.hidden_sizes == [1024, 1024] and config.sac.batch_size == 1024
+
+
+def test_resume_continues_to_more_steps(tmp_path):
+    out = tmp_path / "run"
+    assert invoke("--embodiment", "longstick", "--out", str(out), *TINY).exit_code == 0
+    again = invoke("--embodiment", "longstick", "--out", str(out), *TINY)
+    assert again.exit_code == 1 and "already holds a run; add --resume" in again.stderr
+    more = invoke("--resume", "--out", str(out), "--steps", "96", "--eval-every", "48")
+    assert more.exit_code == 0, more.output
+    steps = [r["step"] for r in read_metrics(out / "metrics.jsonl") if "eval/success" in r]
+    assert steps == [48, 96]
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["finished"] is True
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--reward", "tcc"], "no pretraining run at runs/pretrain/tcc-holdout-longstick: make it"),
+        (["--reward", "foo"], "unknown reward 'foo'; known: env, debris_height, tcc"),
+        (["--reward", "env", "--pretrained", "x"], "--pretrained is for learned rewards"),
+        (["--set", "sac.lr=-1"], "invalid sac.lr -1: Input should be greater than 0"),
+        (["--preset", "gpu"], "unknown preset 'gpu'; allowed: cpu, paper"),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    result = invoke("--embodiment", "longstick", *args)
+    assert result.exit_code == 1, result.output
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and message in errors[0], result.stderr
+    assert not (tmp_path / "runs" / "rl").exists()
+
+
+def test_a_run_of_another_algorithm_or_without_goal_is_refused(tiny_dataset, tmp_path):
+    bare = write_untrained_run(tiny_config(tiny_dataset), tmp_path / "bare")
+    result = invoke("--embodiment", "longstick", "--reward", "tcc", "--pretrained", str(bare))
+    assert result.exit_code == 1 and f"run `xirl embed-goal {bare}` first" in result.stderr

@@ -1,0 +1,176 @@
+"""``xirl train-rl``: SAC on one embodiment with the env's or a learned reward (docs/rl.md).
+
+Settings are layered as in ``xirl pretrain``: the preset (``paper`` with a CUDA GPU,
+``cpu`` without; paper also sets the spec's steps for the embodiment), ``--config
+FILE.yaml``, the shorthand flags, then ``--set key=value``. ``--reward ALGO`` takes the
+reward of the pretraining run ``xirl pretrain --holdout EMB --algo ALGO`` wrote, unless
+``--pretrained`` names another.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+
+from xirl_cli.errors import fail, user_errors
+from xirl_cli.runs import RunBar, interruptible, refuse_existing, resume_base
+from xirl_core.config.layers import read_yaml_layer, resolve_layers
+from xirl_core.config.pretrain import default_preset
+from xirl_core.config.rl import RLConfig, rl_preset_layer
+
+
+def default_out(reward: str, embodiment: str, seed: int) -> Path:
+    """``runs/rl/{reward}-{embodiment}-s{seed}``, e.g. runs/rl/tcc-gripper-s0."""
+    return Path("runs/rl") / f"{reward}-{embodiment}-s{seed}"
+
+
+class RLProgress:
+    """The bar over env steps: steps/s and the latest evaluation success."""
+
+    def __init__(self, total: int, console: Console) -> None:
+        self.bar = RunBar("train-rl", total, ("speed", "success"), console)
+        self.last: tuple[int, float] | None = None
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        fields: dict[str, str] = {}
+        step, wall = record["step"], record.get("wall_time")
+        if wall is not None and self.last is not None and wall > self.last[1]:
+            fields["speed"] = f"{(step - self.last[0]) / (wall - self.last[1]):.1f} steps/s"
+        if wall is not None:
+            self.last = (step, wall)
+        if "eval/success" in record:
+            fields["success"] = f"success {record['eval/success']:.2f}"
+        self.bar.update(step, **fields)
+
+
+def train_rl(
+    embodiment: Annotated[
+        str | None,
+        typer.Option(help="Embodiment that learns: gripper, shortstick, mediumstick, longstick."),
+    ] = None,
+    reward: Annotated[
+        str | None,
+        typer.Option(
+            help="env (sparse), debris_height (hand-made), or an algorithm (tcc) "
+            "whose pretraining run gives the learned reward."
+        ),
+    ] = None,
+    pretrained: Annotated[
+        Path | None,
+        typer.Option(
+            help="Pretraining run of the learned reward (default: "
+            "runs/pretrain/{reward}-holdout-{embodiment})."
+        ),
+    ] = None,
+    env_reward_weight: Annotated[
+        float | None, typer.Option(help="Add this times the sparse env reward to a learned one.")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="Seed of envs, networks and sampling.")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Run folder (default: runs/rl/{reward}-{emb}-s{seed})."),
+    ] = None,
+    preset: Annotated[
+        str | None,
+        typer.Option(
+            help="paper (the spec's SAC) or cpu (default: paper with a CUDA GPU, cpu without)."
+        ),
+    ] = None,
+    config_file: Annotated[
+        Path | None, typer.Option("--config", help="A YAML file of settings, on top of the preset.")
+    ] = None,
+    sets: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="key=value with a dotted key (sac.lr=3e-4); repeatable."),
+    ] = None,
+    steps: Annotated[int | None, typer.Option(help="Env transitions in all.")] = None,
+    eval_every: Annotated[int | None, typer.Option(help="Evaluate every N transitions.")] = None,
+    eval_episodes: Annotated[int | None, typer.Option(help="Episodes per evaluation.")] = None,
+    device: Annotated[str | None, typer.Option(help="auto, cpu or cuda.")] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue the run in --out from its last checkpoint.")
+    ] = False,
+) -> None:
+    """Train a SAC policy on X-MAGICAL with the env's or a learned reward, resumably."""
+    console = Console(stderr=True)
+    with user_errors(as_settings=True):
+        config = resolve_config(
+            embodiment, reward, pretrained, env_reward_weight, seed, out, preset, config_file,
+            sets or [], steps, eval_every, eval_episodes, device, resume,
+        )  # fmt: skip
+        name = reward or "env"
+        run_dir = out if out is not None else default_out(name, config.embodiment, config.seed)
+        refuse_existing(run_dir, resume)
+        shown = f"{config.embodiment}, reward {config.reward}, {config.steps} steps"
+        typer.echo(f"run: {run_dir}  ({shown}, preset {config.preset or 'none'})", err=True)
+        from xirl_core.rl import train_sac  # torch loads only now
+
+        progress = RLProgress(config.steps, console)
+        with interruptible("train-rl", run_dir, progress.bar):
+            train_sac(config, run_dir, on_log=progress)
+    print_summary(run_dir)
+
+
+def resolve_config(
+    embodiment: str | None,
+    reward: str | None,
+    pretrained: Path | None,
+    env_reward_weight: float | None,
+    seed: int | None,
+    out: Path | None,
+    preset: str | None,
+    config_file: Path | None,
+    sets: list[str],
+    steps: int | None,
+    eval_every: int | None,
+    eval_episodes: int | None,
+    device: str | None,
+    resume: bool,
+) -> RLConfig:
+    """Preset (or the resumed run's config), file, flags, then --set."""
+    if resume:
+        base = read_yaml_layer(resume_base(out, preset) / "config.yaml")
+    else:
+        if embodiment is None:
+            fail("--embodiment is required (gripper, shortstick, mediumstick, longstick)")
+        base = rl_preset_layer(preset or default_preset(), embodiment)
+    layers = [base]
+    if config_file is not None:
+        layers.append(read_yaml_layer(config_file))
+    flags: dict[str, Any] = {
+        k: v
+        for k, v in {
+            "embodiment": embodiment,
+            "seed": seed,
+            "steps": steps,
+            "eval_every": eval_every,
+            "eval_episodes": eval_episodes,
+            "device": device,
+        }.items()
+        if v is not None
+    }
+    if reward is not None or not resume:
+        from xirl_core.rl.reward_choice import reward_layer
+
+        emb = embodiment or base.get("embodiment")
+        flags.update(reward_layer(reward or "env", emb, pretrained, env_reward_weight))
+    layers.append(flags)
+    return resolve_layers(RLConfig, *layers, sets=sets)
+
+
+def print_summary(run_dir: Path) -> None:
+    from xirl_core.rl.metrics import read_metrics
+    from xirl_core.rl.run_folder import METRICS_FILE
+
+    evals = [r for r in read_metrics(run_dir / METRICS_FILE) if "eval/success" in r]
+    typer.echo(f"run folder: {run_dir}")
+    if evals:
+        best = max(evals, key=lambda r: r["eval/success"])
+        last = evals[-1]
+        typer.echo(
+            f"final eval success {last['eval/success']:.3f} at step {last['step']} "
+            f"(best {best['eval/success']:.3f} at step {best['step']})"
+        )

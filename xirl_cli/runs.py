@@ -1,0 +1,86 @@
+"""What every training command shares: its progress bar, the rules of ``--resume``, and
+how an interrupted run is reported (the run folder keeps its last checkpoint)."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from xirl_cli.errors import fail
+
+EXIT_INTERRUPTED = 130  # the shell's convention for a run ended by SIGINT (128 + 2)
+CONFIG_FILE = "config.yaml"
+
+
+class RunBar:
+    """A rich bar with text fields, started at the first update, so a run refused up front
+    prints only its error."""
+
+    def __init__(self, label: str, total: int, fields: tuple[str, ...], console: Console) -> None:
+        self.progress = Progress(
+            TextColumn(label),
+            BarColumn(),
+            MofNCompleteColumn(),
+            *(TextColumn(f"{{task.fields[{name}]}}") for name in fields),
+            TimeElapsedColumn(),
+            TimeRemainingColumn(),
+            console=console,
+        )
+        self.task = self.progress.add_task(label, total=total, **dict.fromkeys(fields, ""))
+        self.started = False
+
+    def update(self, completed: int, **fields: str) -> None:
+        if not self.started:
+            self.progress.start()
+            self.started = True
+        self.progress.update(self.task, completed=completed, **fields)
+
+    def stop(self) -> None:
+        if self.started:
+            self.progress.stop()
+
+
+def resume_base(out: Path | None, preset: str | None) -> Path:
+    """The run folder ``--resume`` continues; refuses what cannot be resumed."""
+    if out is None:
+        fail("--resume needs --out, the run folder to continue")
+    if not (out / CONFIG_FILE).is_file():
+        fail(f"nothing to resume: {out} holds no run (no {CONFIG_FILE})")
+    if preset is not None:
+        fail("--preset cannot change a run being resumed; drop it, or use another --out")
+    return out
+
+
+def refuse_existing(run_dir: Path, resume: bool) -> None:
+    """A folder holding a run is only continued on purpose."""
+    if not resume and (run_dir / CONFIG_FILE).is_file():
+        fail(f"{run_dir} already holds a run; add --resume to continue it, or another --out")
+
+
+@contextlib.contextmanager
+def interruptible(command: str, run_dir: Path, bar: RunBar) -> Iterator[None]:
+    """Ctrl-C: stop the bar, say how to continue, exit 130; the bar stops in any case."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        bar.stop()
+        typer.echo(
+            f"interrupted: the last checkpoint is kept; continue with "
+            f"`xirl {command} --resume --out {run_dir}`",
+            err=True,
+        )
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    finally:
+        bar.stop()

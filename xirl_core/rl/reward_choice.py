@@ -1,0 +1,74 @@
+"""From what a user types (``--reward tcc``) to the reward settings of an RL run.
+
+``env`` is the env's sparse reward and ``debris_height`` the hand-made dense reference;
+any other name is a representation algorithm (``xirl_core.algos.ALGORITHMS``), whose
+reward is that of a pretraining run of it: ``--pretrained RUN``, or by default the run
+``xirl pretrain --holdout EMB --algo ALGO`` writes. The run is checked here, before an
+RL run folder exists: it must be a pretraining run of that algorithm with the goal
+``xirl embed-goal`` writes, else the message says which command makes what is missing.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from xirl_core.errors import RewardError
+
+BUILT_IN = ("env", "debris_height")
+PRETRAIN_ROOT = Path("runs/pretrain")
+
+
+def default_pretrained(algo: str, embodiment: str) -> Path:
+    """Where ``xirl pretrain --holdout EMBODIMENT --algo ALGO`` writes by default."""
+    return PRETRAIN_ROOT / f"{algo}-holdout-{embodiment}"
+
+
+def reward_layer(
+    reward: str,
+    embodiment: str,
+    pretrained: Path | None = None,
+    env_reward_weight: float | None = None,
+) -> dict[str, Any]:
+    """The RLConfig settings (``reward``, ``reward_run``, ``env_reward_weight``) for a
+    ``--reward`` name; raises RewardError naming the command that fixes a missing piece."""
+    from xirl_core.algos import ALGORITHMS
+
+    name = reward.strip().lower()
+    if name in BUILT_IN:
+        if pretrained is not None:
+            raise RewardError(f"--pretrained is for learned rewards, not --reward {name}")
+        if env_reward_weight is not None:
+            raise RewardError(
+                f"--env-reward-weight adds the env reward to a learned one, not to --reward {name}"
+            )
+        return {"reward": name}
+    if name not in ALGORITHMS:
+        known = ", ".join([*BUILT_IN, *ALGORITHMS])
+        raise RewardError(f"unknown reward {reward!r}; known: {known}")
+    algo = ALGORITHMS[name].name
+    run = Path(pretrained) if pretrained is not None else default_pretrained(algo, embodiment)
+    _check_run(run, algo, embodiment)
+    weight = env_reward_weight or 0.0
+    layer: dict[str, Any] = {"reward": "learned+env" if weight > 0 else "learned"}
+    layer["reward_run"] = str(run)
+    if weight > 0:
+        layer["env_reward_weight"] = weight
+    return layer
+
+
+def _check_run(run: Path, algo: str, embodiment: str) -> None:
+    from xirl_core.reward.goal import REWARD_FILE
+    from xirl_core.train import run_folder as rf
+
+    make = f"`xirl pretrain --holdout {embodiment} --algo {algo} --out {run}`"
+    if not (run / rf.CONFIG_FILE).is_file():
+        raise RewardError(f"no pretraining run at {run}: make it with {make}")
+    trained = rf.load_config(run).algo
+    if trained != algo:
+        raise RewardError(
+            f"{run} was pretrained with --algo {trained}, not {algo}; use --reward {trained} "
+            f"or make a {algo} run with {make}"
+        )
+    if not (run / REWARD_FILE).is_file():
+        raise RewardError(f"{run} has no goal embedding: run `xirl embed-goal {run}` first")
