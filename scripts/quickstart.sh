@@ -3,7 +3,8 @@
 # defaults, small enough for a 2-core CPU: a demonstration dataset of all four
 # embodiments and its heat-map figure, then a short TCC pretraining that holds out
 # mediumstick (the cpu preset, cut to 600 iterations), its goal embedding, its
-# alignment figures and the reward of one held-out demo. Re-running resumes and skips
+# alignment figures and the reward of one held-out demo, and a short SAC run of the
+# held-out body on that reward with its learning curve. Re-running resumes and skips
 # finished work.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,8 +20,17 @@ if [ -f "$RUN/config.yaml" ]; then RESUME=(--resume); else RESUME=(); fi
 .venv/bin/xirl eval-alignment "$RUN" --max-videos 4 --rollouts 5 --json "$RUN/alignment.json"
 DEMOS=("$OUT/valid/mediumstick/"*)  # held-out demos; plot the first one's reward
 .venv/bin/xirl visualize reward "${DEMOS[0]}" --run "$RUN" -o "$RUN/reward.png"
+RL="${XIRL_QUICKSTART_RL:-runs/quickstart/rl/tcc-mediumstick-s0}"
+if [ -f "$RL/config.yaml" ]; then
+    .venv/bin/xirl train-rl --resume --out "$RL"
+else
+    .venv/bin/xirl train-rl --embodiment mediumstick --reward tcc --pretrained "$RUN" \
+        --steps 6000 --eval-every 2000 --eval-episodes 5 --out "$RL"
+fi
+.venv/bin/xirl visualize curves "$RL" -o "$RL/curves.png" --title "quickstart: held-out mediumstick"
 echo
 echo "[quickstart] dataset:  $OUT  (manifest: $OUT/dataset.json)"
 echo "[quickstart] heat map: $OUT/heatmap.png"
 echo "[quickstart] encoder:  $RUN  (metrics: $RUN/metrics.jsonl)"
 echo "[quickstart] reward:   $RUN/reward.json, alignment: $RUN/alignment.json, plot: $RUN/reward.png"
+echo "[quickstart] policy:   $RL  (learning curve: $RL/curves.png; a real run takes 100k+ steps)"

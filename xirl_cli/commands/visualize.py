@@ -141,3 +141,20 @@ def embeddings(
             device=device,
         )
     typer.echo(f"wrote {path}")
+
+
+@app.command("curves")
+def curves(
+    runs: Annotated[
+        list[Path], typer.Argument(metavar="RUN...", help="RL run folders (xirl train-rl).")
+    ],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Image file to write (.png, .pdf...).")],
+    title: Annotated[str | None, typer.Option(help="Title of the plot.")] = None,
+) -> None:
+    """Learning curves: eval success against env steps; runs differing only in their
+    -sN seed suffix are drawn as one line (mean) with a band (standard deviation)."""
+    with user_errors():
+        from xirl_core.viz.learning_curves import plot_learning_curves
+
+        path = plot_learning_curves(runs, out, title)
+    typer.echo(f"wrote {path}")
