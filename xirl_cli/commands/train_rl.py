@@ -37,9 +37,10 @@ class RLProgress:
     def __call__(self, record: dict[str, Any]) -> None:
         fields: dict[str, str] = {}
         step, wall = record["step"], record.get("wall_time")
-        if wall is not None and self.last is not None and wall > self.last[1]:
-            fields["speed"] = f"{(step - self.last[0]) / (wall - self.last[1]):.1f} steps/s"
-        if wall is not None:
+        if wall is not None and (self.last is None or step > self.last[0]):
+            if self.last is not None and wall > self.last[1]:
+                speed = (step - self.last[0]) / (wall - self.last[1])
+                fields["speed"] = f"{speed:.1f} steps/s"
             self.last = (step, wall)
         if "eval/success" in record:
             fields["success"] = f"success {record['eval/success']:.2f}"
