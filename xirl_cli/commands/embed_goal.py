@@ -21,8 +21,11 @@ def embed_goal(
     ] = "l2",
     device: Annotated[str, typer.Option(help="auto, cpu or cuda.")] = "cpu",
 ) -> None:
-    """Embed the goal (mean embedding of the training videos' last frames) and the reward
-    scale; writes goal.npy and reward.json into the run folder."""
+    """Embed a run's goal and reward scale: writes goal.npy and reward.json.
+
+    The goal is the mean embedding of the training videos' last frames; the scale is 1 /
+    the mean distance of their first frames to it.
+    """
     with user_errors():
         from xirl_core.devices import resolve_device
         from xirl_core.reward import embed_goal as embed

@@ -33,8 +33,11 @@ def eval_alignment(
     ] = None,
     device: Annotated[str, typer.Option(help="auto, cpu or cuda.")] = "cpu",
 ) -> None:
-    """Kendall's tau, cycle consistency (within a body and across bodies) and the reward's
-    Spearman correlation with task progress, per embodiment."""
+    """Does the embedding follow task progress? Kendall's tau and more, per embodiment.
+
+    Kendall's tau and cycle consistency within a body and across bodies, and the
+    reward's Spearman correlation with task progress on demos and noisy rollouts.
+    """
     console = Console(stderr=True)
     with user_errors():
         if split not in ("train", "valid"):

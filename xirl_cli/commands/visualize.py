@@ -18,7 +18,9 @@ from xirl_core.viz.dataset_plots import plot_dataset_heatmaps
 
 V = VisualizeDatasetConfig
 
-app = typer.Typer(help="Draw figures of datasets and of pretraining runs.", no_args_is_help=True)
+app = typer.Typer(
+    help="Draw figures of datasets, pretraining runs and RL runs.", no_args_is_help=True
+)
 
 
 @app.command("dataset")
