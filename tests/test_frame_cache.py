@@ -87,3 +87,10 @@ def test_a_video_changed_in_place_is_decoded_again(tmp_path):
     assert np.array_equal(after[1].frames, before[1].frames)
     # the stale file of the old source is gone: one cached file per video
     assert len(list((cache_dir / cache_key(root, 16) / "train" / "gripper").glob("0-*.npy"))) == 1
+
+
+def test_an_unwritable_cache_folder_falls_back_to_memory(tiny_dataset, tmp_path):
+    blocked = tmp_path / "file-not-folder"
+    blocked.write_text("a file where the cache folder should be")
+    cache = FrameCache.load(tiny_dataset, "train", ["gripper"], 16, cache_dir=blocked)
+    assert len(cache) == 4 and cache[0].frames.shape[1:] == (16, 16, 3)

@@ -145,11 +145,14 @@ def _cached_frames(record: VideoRecord, size: int, folder: Path | None) -> np.nd
         if frames is not None and _shape_matches(frames.shape, record, size):
             return frames
     frames = resize_frames(record.load_frames(), size)
-    parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(path, npy_bytes(frames))
-    for stale in parent.glob(f"{record.video_id}-*.npy"):  # frames of an older source
-        if stale != path:
-            stale.unlink(missing_ok=True)
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(path, npy_bytes(frames))
+        for stale in parent.glob(f"{record.video_id}-*.npy"):  # frames of an older source
+            if stale != path:
+                stale.unlink(missing_ok=True)
+    except OSError:
+        pass  # a read-only or full disk: the frames still serve this run, from memory
     return frames
 
 
