@@ -1,0 +1,71 @@
+"""The experiment scripts' reports, on run folders made by hand: the tables they print
+are the figures in docs/results.md, so their arithmetic is tested here."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(name, EXPERIMENTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def write_lines(path: Path, records: list[dict]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("".join(json.dumps(r) + "\n" for r in records))
+
+
+def test_rl_report_means_over_seeds_and_steps_to_threshold(tmp_path):
+    rl = load("rl_cross_embodiment")
+    for seed, values in enumerate([[0.2, 0.9, 1.0], [0.4, 0.7, 0.8]]):
+        evals = [{"step": 5000 * (i + 1), "eval/success": v} for i, v in enumerate(values)]
+        write_lines(tmp_path / f"tcc-longstick-s{seed}" / "metrics.jsonl", evals)
+    write_lines(
+        tmp_path / "env-longstick-s0" / "metrics.jsonl", [{"step": 5000, "eval/success": 0.1}]
+    )
+    args = argparse.Namespace(out=tmp_path, embodiment="longstick")
+    table = rl.report(args)
+    tcc = next(line for line in table.splitlines() if line.startswith("| tcc"))
+    assert tcc == "| tcc | 2 | 15,000 | 0.90 +- 0.10 | 0.90 | 10,000 |"
+    assert "| untrained | 0 | | not run | | |" in table
+    assert (tmp_path / "curves-longstick.png").stat().st_size > 1000
+
+
+def test_rl_commands_resume_an_existing_run(tmp_path):
+    rl = load("rl_cross_embodiment")
+    args = argparse.Namespace(embodiment="mediumstick", steps=1000, pretrained=Path("pre"))
+    fresh = rl.command(args, "untrained", 2, tmp_path / "a")
+    assert fresh[-4:] == ["--reward", "tcc", "--pretrained", "pre/untrained-holdout-mediumstick"]
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "config.yaml").write_text("embodiment: mediumstick\n")
+    assert rl.command(args, "env", 0, tmp_path / "b")[1:4] == ["train-rl", "--resume", "--out"]
+
+
+@pytest.mark.parametrize("finished", [True, False])
+def test_quality_report_reads_the_held_out_figures(tmp_path, finished):
+    quality = load("pretrain_quality")
+    for name, (tau, cross) in {"tcc": (0.9, 0.85), "untrained": (0.3, 0.25)}.items():
+        run = tmp_path / f"{name}-holdout-gripper"
+        write_lines(run / "metrics.jsonl", [{"iter": 3000, "valid/tau/gripper": tau,
+                                              "valid/tau_cross/gripper": cross}])  # fmt: skip
+        meta = {"status": "finished" if finished else "running", "holdout": "gripper",
+                "iterations": 3000, "wall_clock_s": 600.0}  # fmt: skip
+        (run / "metadata.json").write_text(json.dumps(meta))
+    table = quality.report(tmp_path)
+    row = next(line for line in table.splitlines() if line.startswith("| gripper"))
+    if finished:
+        assert row == "| gripper | 0.900 / 0.300 | 0.850 / 0.250 | +0.600 | 3000 | 10.0 |"
+    else:
+        assert row == "| gripper | not run | not run | | | |"
