@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -22,6 +23,19 @@ from xirl_cli.errors import fail
 
 EXIT_INTERRUPTED = 130  # the shell's convention for a run ended by SIGINT (128 + 2)
 CONFIG_FILE = "config.yaml"
+
+# The options every layered-settings command takes, declared once.
+ConfigFileOption = Annotated[
+    Path | None, typer.Option("--config", help="A YAML file of settings, on top of the preset.")
+]
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="key=value with a dotted key (a.b=1, parsed as YAML); repeatable."),
+]
+DeviceOption = Annotated[str | None, typer.Option(help="auto, cpu or cuda.")]
+ResumeOption = Annotated[
+    bool, typer.Option("--resume", help="Continue the run in --out from its last checkpoint.")
+]
 
 
 class RunBar:

@@ -15,7 +15,16 @@ import typer
 from rich.console import Console
 
 from xirl_cli.errors import user_errors
-from xirl_cli.runs import RunBar, interruptible, refuse_existing, resume_base
+from xirl_cli.runs import (
+    ConfigFileOption,
+    DeviceOption,
+    ResumeOption,
+    RunBar,
+    SetOption,
+    interruptible,
+    refuse_existing,
+    resume_base,
+)
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, default_preset, pretrain_preset
 
@@ -126,21 +135,11 @@ def pretrain(
             "CUDA GPU, cpu without)."
         ),
     ] = None,
-    config_file: Annotated[
-        Path | None,
-        typer.Option("--config", help="A YAML file of settings, on top of the preset."),
-    ] = None,
-    sets: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--set", help="key=value with a dotted key (loss.temperature=0.1); repeatable."
-        ),
-    ] = None,
+    config_file: ConfigFileOption = None,
+    sets: SetOption = None,
     max_iters: Annotated[int | None, typer.Option(help="Training iterations in total.")] = None,
-    device: Annotated[str | None, typer.Option(help="auto, cpu or cuda.")] = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue the run in --out from its last checkpoint.")
-    ] = False,
+    device: DeviceOption = None,
+    resume: ResumeOption = False,
 ) -> None:
     """Pretrain an encoder on demo videos (TCC), resumably; writes a run folder."""
     console = Console(stderr=True)

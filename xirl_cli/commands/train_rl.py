@@ -16,7 +16,16 @@ import typer
 from rich.console import Console
 
 from xirl_cli.errors import fail, user_errors
-from xirl_cli.runs import RunBar, interruptible, refuse_existing, resume_base
+from xirl_cli.runs import (
+    ConfigFileOption,
+    DeviceOption,
+    ResumeOption,
+    RunBar,
+    SetOption,
+    interruptible,
+    refuse_existing,
+    resume_base,
+)
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import RLConfig, rl_preset_layer
@@ -80,20 +89,13 @@ def train_rl(
             help="paper (the spec's SAC) or cpu (default: paper with a CUDA GPU, cpu without)."
         ),
     ] = None,
-    config_file: Annotated[
-        Path | None, typer.Option("--config", help="A YAML file of settings, on top of the preset.")
-    ] = None,
-    sets: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="key=value with a dotted key (sac.lr=3e-4); repeatable."),
-    ] = None,
+    config_file: ConfigFileOption = None,
+    sets: SetOption = None,
     steps: Annotated[int | None, typer.Option(help="Env transitions in all.")] = None,
     eval_every: Annotated[int | None, typer.Option(help="Evaluate every N transitions.")] = None,
     eval_episodes: Annotated[int | None, typer.Option(help="Episodes per evaluation.")] = None,
-    device: Annotated[str | None, typer.Option(help="auto, cpu or cuda.")] = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue the run in --out from its last checkpoint.")
-    ] = False,
+    device: DeviceOption = None,
+    resume: ResumeOption = False,
 ) -> None:
     """Train a SAC policy on X-MAGICAL with the env's or a learned reward, resumably."""
     console = Console(stderr=True)
