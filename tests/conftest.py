@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from xirl_core.data import frames as codec
 
@@ -56,3 +57,13 @@ def make_dataset(
 def tiny_dataset(tmp_path_factory) -> Path:
     """Two embodiments, 4 train + 2 valid videos each, 9-14 frames of 24 px."""
     return make_dataset(tmp_path_factory.mktemp("tiny") / "data")
+
+
+@pytest.fixture
+def one_thread():
+    """One torch thread: tiny models run fastest so, and on a shared 2-core machine two
+    threads stall (~10x slower) when another process holds a core."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

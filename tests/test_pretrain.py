@@ -88,15 +88,6 @@ def test_holdout_leaves_one_embodiment_out(tiny_dataset):
     assert training_embodiments(held) == ["longstick"]
 
 
-@pytest.fixture
-def one_thread():
-    """A tiny model runs fastest on one thread (and is not stalled by a busy core)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 def test_training_lowers_the_loss_on_a_fixed_batch(tiny_dataset, one_thread):
     config = tiny_config(tiny_dataset)
     algo = build_algorithm(config)

@@ -178,15 +178,6 @@ def test_state_dict_round_trip_restores_the_agent():
 
 
 # -- precision -------------------------------------------------------------------------------
-@pytest.fixture
-def one_thread():
-    """One torch thread: on a shared 2-core machine two can be ~10x slower."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 def test_fused_bf16_layers_give_autocast_values_and_gradients():
     torch.manual_seed(0)
     net = mlp(OBS, [32, 32], 3)
