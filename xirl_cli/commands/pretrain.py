@@ -77,7 +77,7 @@ def resolve_config(
     if resume_from is not None:
         base = read_yaml_layer(resume_from / "config.yaml")
     else:
-        base = pretrain_preset(preset or default_preset())
+        base = pretrain_preset(preset or default_preset(), str(flags.get("algo", "tcc")))
     layers = [base]
     if config_file is not None:
         layers.append(read_yaml_layer(config_file))

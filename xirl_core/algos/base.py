@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import torch
 from torch import nn
@@ -38,6 +38,10 @@ class Algorithm(abc.ABC):
 
     name: ClassVar[str]
     frame_sampler: ClassVar[str]  # a key of xirl_core.data.samplers.FRAME_SAMPLERS
+    # False: the encoder is used as initialised (no iterations), e.g. ImageNet features.
+    trains: ClassVar[bool] = True
+    # preset name -> a settings layer over that shared preset (frames per video, iterations...)
+    presets: ClassVar[dict[str, dict[str, Any]]] = {}
 
     def compute_loss(self, encoder: nn.Module, batch: VideoBatch) -> dict[str, torch.Tensor]:
         """``{"loss": scalar}`` of ``batch``; the encoder's mode is left to the caller."""

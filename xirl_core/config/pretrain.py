@@ -340,10 +340,18 @@ def default_preset() -> str:
     return "paper" if torch.cuda.is_available() else "cpu"
 
 
-def pretrain_preset(name: str) -> dict[str, Any]:
-    """The layer of preset ``name`` (with ``preset`` itself recorded in it)."""
+def pretrain_preset(name: str, algo: str = "tcc") -> dict[str, Any]:
+    """The layer of preset ``name`` for algorithm ``algo``: the shared preset, then the
+    algorithm's own values for that preset (``Algorithm.presets``), with ``algo`` and
+    ``preset`` recorded in it."""
+    from xirl_core.algos import ALGORITHMS
+    from xirl_core.config.layers import deep_merge
+
     try:
         name = _preset(name)
     except ValueError as exc:
         raise XirlError(str(exc)) from None
-    return {**PRETRAIN_PRESETS[name], "preset": name}
+    if algo not in ALGORITHMS:
+        raise XirlError(f"unknown algorithm {algo!r}; known: {', '.join(ALGORITHMS)}")
+    own = ALGORITHMS[algo].presets.get(name, {})
+    return {**deep_merge(PRETRAIN_PRESETS[name], own), "algo": algo, "preset": name}
