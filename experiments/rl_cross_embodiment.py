@@ -3,7 +3,9 @@
 For one held-out embodiment: `xirl train-rl --preset cpu` with the TCC reward of the
 encoder pretrained on the other three (``experiments/pretrain_quality.py`` writes it
 to ``runs/quality/tcc-holdout-{emb}``), the sparse env reward, and the reward of the
-untrained encoder of the same architecture, for several seeds. Every run is a
+untrained encoder of the same architecture, for several seeds (``--rewards`` also
+offers ``tcc_env``, the TCC reward plus the sparse env reward, and ``tcc_same``, the
+encoder trained on the embodiment itself). Every run is a
 `xirl train-rl` process that resumes from its checkpoint, so the same command
 continues after a crash or in a later session; ``--report`` draws the curves (mean and
 standard deviation over seeds) and prints the table.
@@ -28,7 +30,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 XIRL = str(Path(sys.executable).with_name("xirl"))
-REWARDS = ("tcc", "env", "untrained")
+# reward name -> (pretraining run under --pretrained, or None for the env reward; the
+# weight of the sparse env reward added to the learned one)
+REWARDS: dict[str, tuple[str | None, float]] = {
+    "tcc": ("tcc-holdout-{emb}", 0.0),
+    "env": (None, 0.0),
+    "untrained": ("untrained-holdout-{emb}", 0.0),
+    # the learned reward plus the sparse env reward
+    "tcc_env": ("tcc-holdout-{emb}", 1.0),
+    # the encoder trained on the embodiment itself (the paper's same-embodiment setting)
+    "tcc_same": ("tcc-same-{emb}", 0.0),
+}
+DEFAULT_REWARDS = ("tcc", "env", "untrained")
 
 
 def command(args: argparse.Namespace, reward: str, seed: int, out: Path) -> list[str]:
@@ -36,10 +49,12 @@ def command(args: argparse.Namespace, reward: str, seed: int, out: Path) -> list
         return [XIRL, "train-rl", "--resume", "--out", str(out), "--steps", str(args.steps)]
     base = [XIRL, "train-rl", "--embodiment", args.embodiment, "--preset", "cpu"]
     base += ["--seed", str(seed), "--steps", str(args.steps), "--out", str(out)]
-    if reward == "env":
+    pretrained, env_weight = REWARDS[reward]
+    if pretrained is None:
         return [*base, "--reward", "env"]
-    run = args.pretrained / f"{'tcc' if reward == 'tcc' else 'untrained'}-holdout-{args.embodiment}"
-    return [*base, "--reward", "tcc", "--pretrained", str(run)]
+    run = args.pretrained / pretrained.format(emb=args.embodiment)
+    weight = ["--env-reward-weight", str(env_weight)] if env_weight > 0 else []
+    return [*base, "--reward", "tcc", "--pretrained", str(run), *weight]
 
 
 def run_cell(args: argparse.Namespace, reward: str, seed: int) -> tuple[str, int, int]:
@@ -82,6 +97,8 @@ def report(args: argparse.Namespace) -> str:
     ]
     for reward in REWARDS:
         per_seed = curves(args.out, args.embodiment, reward)
+        if not per_seed and reward not in DEFAULT_REWARDS:
+            continue
         if not per_seed:
             lines.append(f"| {reward} | 0 | | not run | | |")
             continue
@@ -112,7 +129,9 @@ def report(args: argparse.Namespace) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--embodiment", required=True)
-    parser.add_argument("--rewards", default=",".join(REWARDS))
+    parser.add_argument(
+        "--rewards", default=",".join(DEFAULT_REWARDS), help=f"of {', '.join(REWARDS)}"
+    )
     parser.add_argument("--seeds", default="0,1,2")
     parser.add_argument("--steps", type=int, default=250_000)
     parser.add_argument("--jobs", type=int, default=2)
@@ -121,7 +140,10 @@ def main() -> None:
     parser.add_argument("--report", action="store_true")
     args = parser.parse_args()
     if not args.report:
-        cells = [(r, int(s)) for s in args.seeds.split(",") for r in args.rewards.split(",")]
+        rewards = args.rewards.split(",")
+        if unknown := [r for r in rewards if r not in REWARDS]:
+            parser.error(f"unknown reward {unknown[0]!r}; known: {', '.join(REWARDS)}")
+        cells = [(r, int(s)) for s in args.seeds.split(",") for r in rewards]
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
             for reward, seed, code in pool.map(lambda c: run_cell(args, *c), cells):
                 print(f"{reward} seed {seed}: exit {code}", flush=True)

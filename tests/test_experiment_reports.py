@@ -51,6 +51,17 @@ def test_rl_commands_resume_an_existing_run(tmp_path):
     (tmp_path / "b").mkdir()
     (tmp_path / "b" / "config.yaml").write_text("embodiment: mediumstick\n")
     assert rl.command(args, "env", 0, tmp_path / "b")[1:4] == ["train-rl", "--resume", "--out"]
+    both = rl.command(args, "tcc_env", 0, tmp_path / "c")
+    assert both[-6:] == [
+        "--reward",
+        "tcc",
+        "--pretrained",
+        "pre/tcc-holdout-mediumstick",
+        "--env-reward-weight",
+        "1.0",
+    ]
+    same = rl.command(args, "tcc_same", 1, tmp_path / "d")
+    assert same[-2:] == ["--pretrained", "pre/tcc-same-mediumstick"]
 
 
 @pytest.mark.parametrize("finished", [True, False])
