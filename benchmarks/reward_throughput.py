@@ -26,7 +26,7 @@ from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.models.embedder import Embedder
 from xirl_core.preprocess import preprocess_frames
-from xirl_core.reward.model import RewardModel
+from xirl_core.reward.model import GoalDistanceReward
 from xirl_core.train.factory import build_encoder
 
 RENDER_SIZE = {"cpu": 96, "paper": 384}
@@ -62,7 +62,7 @@ def main() -> None:
         size = config.data.image_size
         embedder = Embedder(build_encoder(config.model), size)
         goal = np.zeros(embedder.embedding_dim, np.float32)
-        reward = RewardModel(embedder, goal, 1.0, render_size=RENDER_SIZE[name])
+        reward = GoalDistanceReward(embedder, goal, 1.0, render_size=RENDER_SIZE[name])
         for batch in (int(b) for b in args.batches.split(",")):
             render = RENDER_SIZE[name]
             frames = rng.integers(0, 256, (batch, render, render, 3), dtype=np.uint8)

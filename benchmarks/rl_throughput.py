@@ -43,7 +43,7 @@ from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.config.rl import SAC_PRESETS, SACConfig, rl_preset
 from xirl_core.models.embedder import Embedder
 from xirl_core.models.precision import FastEncoder, cpu_has_bf16_units
-from xirl_core.reward.model import RewardModel
+from xirl_core.reward.model import GoalDistanceReward
 from xirl_core.rl import ReplayBuffer, make_agent, resolve_device, train_sac
 from xirl_core.train.factory import build_encoder
 
@@ -86,14 +86,14 @@ class LoopCase:
     preset: str
     precision: str
     reward: str  # "env" or a label of the learned reward's encoder
-    model: RewardModel | None = None
+    model: GoalDistanceReward | None = None
 
 
 class _Enough(Exception):
     """Raised from on_log to end a train_sac run once the measured span is long enough."""
 
 
-def reward_model(preset: str, bf16_encoder: bool = False) -> RewardModel:
+def reward_model(preset: str, bf16_encoder: bool = False) -> GoalDistanceReward:
     """The pretraining preset's encoder (random weights), a zero goal, as load_reward."""
     config = resolve_layers(PretrainConfig, pretrain_preset(preset))
     encoder = build_encoder(config.model)
@@ -101,7 +101,7 @@ def reward_model(preset: str, bf16_encoder: bool = False) -> RewardModel:
         encoder = FastEncoder(encoder, "bf16", channels_last=True)
     embedder = Embedder(encoder, config.data.image_size)
     goal = np.zeros(embedder.embedding_dim, np.float32)
-    return RewardModel(embedder, goal, 1.0, render_size=RENDER_SIZE[preset])
+    return GoalDistanceReward(embedder, goal, 1.0, render_size=RENDER_SIZE[preset])
 
 
 def loop_rate(case: LoopCase, seconds: float, threads: int) -> tuple[float, float]:

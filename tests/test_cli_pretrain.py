@@ -138,3 +138,54 @@ def test_trains_on_video_files(tmp_path):
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["train_videos"] == {"gripper": 2, "longstick": 2}
     assert any("valid/tau_cross/gripper" in r for r in rf.read_metrics(out))
+
+
+@pytest.mark.parametrize("algo", ["tcn", "lifs", "goal-classifier", "simclr"])
+def test_every_baseline_trains_through_the_command_and_gives_a_reward(
+    algo, tiny_dataset, tmp_path, monkeypatch
+):
+    """--algo NAME with its cpu preset: the default folder, the algorithm's own
+    settings in config.yaml, then embed-goal and eval-alignment on the run, and the
+    reward train-rl takes (--reward NAME finds the run in its default folder)."""
+    from xirl_core.rl.reward_choice import reward_layer
+
+    monkeypatch.chdir(tmp_path)
+    result = run("--data", str(tiny_dataset), "--holdout", "gripper", "--algo", algo, *TINY)
+    assert result.exit_code == 0, result.output
+    folder = tmp_path / "runs" / "pretrain" / f"{algo}-holdout-gripper"
+    config = PretrainConfig.load_yaml(folder / "config.yaml")
+    assert config.algo == algo and config.preset == "cpu" and config.train.max_iters == 2
+    meta = json.loads((folder / "metadata.json").read_text())
+    assert meta["algo"] == algo and meta["iterations"] == 2
+    cli = CliRunner()
+    goal = cli.invoke(app, ["embed-goal", str(folder)])
+    assert goal.exit_code == 0, goal.output
+    out = tmp_path / "align.json"
+    align = cli.invoke(app, ["eval-alignment", str(folder), "--json", str(out), "--rollouts", "0"])
+    assert align.exit_code == 0, align.output
+    held = json.loads(out.read_text())["embodiments"]["gripper"]
+    assert held["held_out"] and -1.0 <= held["cross"]["kendall_tau"] <= 1.0
+    assert -1.0 <= held["reward"]["demos_spearman"] <= 1.0
+    layer = reward_layer(algo, "gripper")
+    assert layer["reward_run"] == f"runs/pretrain/{algo}-holdout-gripper"
+
+
+@pytest.mark.parametrize(
+    ("algo", "args", "message"),
+    [
+        ("tcn", ["--set", "loss.loss_type=1"], "unknown setting 'loss.loss_type'; keys at loss"),
+        ("tcn", ["--set", "loss.margin=0"], "invalid loss.margin 0: Input should be greater"),
+        ("goal-classifier", ["--set", "model.embedding_dim=8"], "needs model.embedding_dim 1"),
+        ("lifs", ["--set", "train.eval_batches=0"], "invalid train.eval_batches 0: early stopping"),
+        ("byol", [], "unknown algorithm 'byol'; known: tcc, xirl, tcn"),
+    ],
+)  # fmt: skip
+def test_bad_algorithm_settings_are_one_line_naming_the_key(
+    algo, args, message, tiny_dataset, tmp_path
+):
+    out = tmp_path / "run"
+    result = run("--data", str(tiny_dataset), "--out", str(out), "--algo", algo, *args)
+    assert result.exit_code == 1, result.output
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and message in errors[0]
+    assert not out.exists()

@@ -16,7 +16,7 @@ from xirl_core.algos import ALGORITHMS
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import make_frame_sampler
-from xirl_core.errors import RunError
+from xirl_core.errors import DatasetError, RunError
 from xirl_core.train import pretrain, training_embodiments, write_untrained_run
 from xirl_core.train import run_folder as rf
 from xirl_core.train.batches import BatchSource, fixed_batches
@@ -66,7 +66,7 @@ def test_config_yaml_round_trip_and_aliases(tmp_path):
 @pytest.mark.parametrize(
     ("data", "message"),
     [
-        ({"algo": "simclr"}, "unknown algorithm 'simclr'; known: tcc, xirl"),
+        ({"algo": "byol"}, "unknown algorithm 'byol'; known: tcc, xirl, tcn, lifs"),
         ({"model": {"encoder": "resnet"}}, "unknown encoder 'resnet'; known: small_cnn, resnet18"),
         ({"model": {"init": "imagenet"}}, "init 'imagenet' needs encoder 'resnet18'"),
         ({"preset": "gpu"}, "unknown preset 'gpu'; allowed: paper, cpu"),
@@ -311,3 +311,74 @@ def test_metrics_also_go_to_tensorboard_when_it_is_installed(tiny_dataset, tmp_p
     scalars.clear()
     pretrain(off, tmp_path / "quiet")
     assert scalars == []
+
+
+# valid/loss by iteration, for the early-stopping tests: the best at 9, then two worse.
+SCRIPTED_LOSSES = {0: 1.0, 3: 0.5, 6: 0.7, 9: 0.4, 12: 0.6, 15: 0.45, 18: 0.1}
+
+
+@pytest.fixture
+def scripted_valid_loss(monkeypatch):
+    from xirl_core.train.pretrain import _Trainer
+
+    monkeypatch.setattr(
+        _Trainer, "_evaluate", lambda self: {"valid/loss": SCRIPTED_LOSSES[self.iteration]}
+    )
+
+
+def test_early_stopping_keeps_the_best_weights_as_the_model(
+    tiny_dataset, tmp_path, scripted_valid_loss
+):
+    notes = []
+    config = tiny_config(tiny_dataset, max_iters=30, early_stopping_patience=2, log_every=3)
+    run = pretrain(config, tmp_path / "run", on_note=notes.append)
+    latest = rf.load_checkpoint(run)
+    assert latest["iteration"] == 15  # 12 and 15 brought no new best after 9
+    assert latest["early_stopping"] == {"best_loss": 0.4, "best_iter": 9, "evals_since_best": 2}
+    best = torch.load(rf.best_checkpoint(run), weights_only=True)
+    assert best["iteration"] == 9 and best["valid_loss"] == 0.4
+    assert rf.model_checkpoint(run) == run / "checkpoints" / "best.pt"
+    assert any(not torch.equal(v, latest["model"][k]) for k, v in best["model"].items())
+    embedder = rf.load_embedder(run)
+    assert all(torch.equal(v, embedder.encoder.state_dict()[k]) for k, v in best["model"].items())
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["stopped_early"] and meta["iterations"] == 15
+    assert meta["model_checkpoint"] == "checkpoints/best.pt"
+    assert "stopped early at iteration 15" in notes[-1] and "iteration 9" in notes[-1]
+    assert max(r["iter"] for r in rf.read_metrics(run)) == 15
+    before = rf.latest_checkpoint(run).read_bytes()
+    pretrain(config, run)  # a stopped run called again changes nothing
+    assert rf.latest_checkpoint(run).read_bytes() == before
+
+
+def test_a_resumed_early_stopping_run_stops_where_an_uninterrupted_one_does(
+    tiny_dataset, tmp_path, scripted_valid_loss
+):
+    whole = pretrain(
+        tiny_config(tiny_dataset, max_iters=30, early_stopping_patience=2), tmp_path / "whole"
+    )
+    part = pretrain(
+        tiny_config(tiny_dataset, max_iters=6, early_stopping_patience=2), tmp_path / "part"
+    )
+    assert rf.load_checkpoint(part)["iteration"] == 6
+    pretrain(tiny_config(tiny_dataset, max_iters=30, early_stopping_patience=2), part)
+    a, b = rf.load_checkpoint(whole), rf.load_checkpoint(part)
+    assert a["iteration"] == b["iteration"] == 15
+    assert all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())
+    best_a = torch.load(rf.best_checkpoint(whole), weights_only=True)
+    best_b = torch.load(rf.best_checkpoint(part), weights_only=True)
+    assert best_a["iteration"] == best_b["iteration"] == 9
+    assert all(torch.equal(v, best_b["model"][k]) for k, v in best_a["model"].items())
+
+
+def test_early_stopping_is_part_of_the_settings_and_needs_valid_videos(tiny_dataset, tmp_path):
+    run = pretrain(tiny_config(tiny_dataset, max_iters=1), tmp_path / "run")
+    with pytest.raises(RunError, match=r"train.early_stopping_patience: \(unset\) -> 3"):
+        pretrain(tiny_config(tiny_dataset, max_iters=2, early_stopping_patience=3), run)
+    import shutil
+
+    data = tmp_path / "no-valid"
+    shutil.copytree(tiny_dataset / "train", data / "train")
+    with pytest.raises(DatasetError, match="early stopping needs valid/loss"):
+        pretrain(tiny_config(data, early_stopping_patience=3), tmp_path / "other")
+    assert not (tmp_path / "other").exists()

@@ -109,3 +109,30 @@ def test_refuses_a_checkpoint_changed_since_the_goal(run, tmp_path):
     rf.save_checkpoint(copy, state)
     with pytest.raises(RewardError, match=r"not the one .* was embedded with .*`xirl embed-goal"):
         load_reward(copy)
+
+
+def test_reward_kinds_registry_and_a_version_1_reward_file(run, tmp_path):
+    """reward.json files written before reward kinds (version 1, no "kind") are
+    distance-to-goal rewards and still load; an unknown kind is refused by name."""
+    import shutil
+
+    from xirl_core.reward import REWARD_KINDS, GoalDistanceReward, GoalProbabilityReward
+
+    assert set(REWARD_KINDS) == {"goal_distance", "goal_probability"}
+    info = json.loads((run / REWARD_FILE).read_text())
+    assert info["kind"] == "goal_distance" and info["version"] == 2
+    copy = tmp_path / "v1"
+    shutil.copytree(run, copy)
+    old = {k: v for k, v in info.items() if k != "kind"} | {"version": 1}
+    (copy / REWARD_FILE).write_text(json.dumps(old))
+    reward = load_reward(copy)
+    assert (
+        isinstance(reward, GoalDistanceReward) and reward.distance_scale == info["distance_scale"]
+    )
+    frames = np.zeros((2, 24, 24, 3), np.uint8)
+    assert np.array_equal(reward(frames), load_reward(run)(frames))
+    (copy / REWARD_FILE).write_text(json.dumps(info | {"kind": "progress"}))
+    with pytest.raises(RewardError, match="unknown reward kind 'progress'.*goal_probability"):
+        load_reward(copy)
+    with pytest.raises(RewardError, match="needs an encoder with one output"):
+        GoalProbabilityReward(rf.load_embedder(run))

@@ -1,4 +1,5 @@
-"""Video sampler (distinct, mixed embodiments) and the frame-sampler registry."""
+"""Video sampler (distinct, mixed embodiments) and the frame samplers of the registry:
+uniform (TCC), window (TCN), strided (LIFS) and goal (goal classifier)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import pytest
 
 from xirl_core.data.samplers import (
     FRAME_SAMPLERS,
+    GOAL_FRAMES,
     UniformFrameSampler,
     make_frame_sampler,
     sample_videos,
@@ -57,7 +59,54 @@ def test_same_seed_same_frames():
 
 
 def test_unknown_sampler_and_bad_counts():
-    with pytest.raises(XirlError, match="unknown frame sampler 'nope'; known: uniform"):
+    with pytest.raises(
+        XirlError, match="unknown frame sampler 'nope'; known: uniform, window, strided, goal"
+    ):
         make_frame_sampler("nope")
     with pytest.raises(XirlError, match="frames per video must be >= 1"):
         make_frame_sampler("uniform").sample([5], 0, np.random.default_rng(0))
+
+
+def test_window_is_one_contiguous_run_at_a_random_start():
+    sampler = make_frame_sampler("window")
+    rng = np.random.default_rng(3)
+    starts = []
+    for _ in range(300):
+        idx = sampler.sample([50, 12], 10, rng)
+        assert idx.shape == (2, 10)
+        for row, n in zip(idx, [50, 12], strict=True):
+            assert np.array_equal(np.diff(row), np.ones(9)) and 0 <= row[0] and row[-1] < n
+        starts.append(idx[0, 0])
+    assert set(starts) == set(range(41))  # every start of a 50-frame video, 0 .. 50 - 10
+    short = sampler.sample([50, 6], 10, rng)  # the short video sets T' = 6: all its frames
+    assert short.shape == (2, 6) and short[1].tolist() == list(range(6))
+
+
+def test_strided_frames_are_evenly_spaced_and_time_aligned():
+    sampler = make_frame_sampler("strided")
+    idx = sampler.sample([21, 41, 5], 5, np.random.default_rng(0))
+    assert idx.tolist() == [[0, 5, 10, 15, 20], [0, 10, 20, 30, 40], [0, 1, 2, 3, 4]]
+    state = np.random.default_rng(7)
+    before = state.bit_generator.state
+    assert sampler.sample([30, 19], 15, state).shape == (2, 15)
+    assert state.bit_generator.state == before  # draws nothing: the same frames every time
+    for n in (15, 16, 29, 100):  # distinct and sorted whatever the length
+        row = sampler.sample([n], 15, state)[0]
+        assert np.all(np.diff(row) > 0) and row[0] == 0 and row[-1] == n - 1
+
+
+def test_goal_frame_first_then_earlier_sorted_frames():
+    sampler = make_frame_sampler("goal")
+    rng = np.random.default_rng(4)
+    goals = []
+    for _ in range(400):
+        idx = sampler.sample([40, 30], 15, rng)
+        for row, n in zip(idx, [40, 30], strict=True):
+            goal, before = row[0], row[1:]
+            assert n - GOAL_FRAMES <= goal <= n - 1
+            assert len(set(before.tolist())) == 14 and np.all(np.diff(before) > 0)
+            assert before.max() < goal
+        goals.append(idx[0, 0])
+    assert set(goals) == {35, 36, 37, 38, 39}  # one of the last 5, each drawn
+    exact = sampler.sample([15, 40], 15, rng)  # a video of exactly T frames
+    assert exact[0].tolist() == [14, *range(14)]

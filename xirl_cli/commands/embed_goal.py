@@ -1,4 +1,4 @@
-"""``xirl embed-goal RUN``: the goal embedding and reward scale of a pretraining run."""
+"""``xirl embed-goal RUN``: what a pretraining run's reward needs (goal, scale, kind)."""
 
 from __future__ import annotations
 
@@ -17,24 +17,30 @@ def embed_goal(
         typer.Option("--data", help="Dataset folder (default: the one the run trained on)."),
     ] = None,
     distance: Annotated[
-        str, typer.Option(help="l2 (the reference's, default) or squared (the paper's text).")
-    ] = "l2",
+        str | None,
+        typer.Option(
+            help="l2 (the reference's, default) or squared (the paper's text); "
+            "distance-to-goal rewards only."
+        ),
+    ] = None,
     device: Annotated[str, typer.Option(help="auto, cpu or cuda.")] = "cpu",
 ) -> None:
-    """Embed a run's goal and reward scale: writes goal.npy and reward.json.
+    """Make a run's reward: writes reward.json (and goal.npy for a distance reward).
 
-    The goal is the mean embedding of the training videos' last frames; the scale is 1 /
-    the mean distance of their first frames to it.
+    A distance-to-goal reward (every algorithm but the goal classifier): the goal is the
+    mean embedding of the training videos' last frames, the scale 1 / the mean distance
+    of their first frames to it. A goal classifier's reward is its goal probability.
     """
     with user_errors():
         from xirl_core.devices import resolve_device
+        from xirl_core.reward import describe_reward
         from xirl_core.reward import embed_goal as embed
 
         info = embed(run_dir, data, distance=distance, device=resolve_device(device))
     typer.echo(
         f"goal of {run_dir}: {info['num_videos']} training videos of "
-        f"{', '.join(info['embodiments'])}; distance {info['distance']}, distance_scale "
-        f"{info['distance_scale']:.4g} (mean first-frame distance "
-        f"{info['mean_first_frame_distance']:.4g}); render frames at {info['render_size']} px"
+        f"{', '.join(info['embodiments'])}; {describe_reward(info)}; render frames at "
+        f"{info['render_size']} px"
     )
-    typer.echo(f"wrote {run_dir / 'goal.npy'} and {run_dir / 'reward.json'}")
+    written = [run_dir / info["goal_file"]] if "goal_file" in info else []
+    typer.echo(f"wrote {' and '.join(str(p) for p in [*written, run_dir / 'reward.json'])}")

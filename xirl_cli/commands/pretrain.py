@@ -27,18 +27,13 @@ from xirl_cli.runs import (
 )
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, default_preset, pretrain_preset
+from xirl_core.run_names import pretrain_run_name
 
 
 def default_out(config: PretrainConfig) -> Path:
     """``runs/pretrain/{algo}-holdout-{emb}``, ``-same-{embs}``, or ``-all``."""
     data = config.data
-    if data.holdout is not None:
-        tail = f"holdout-{data.holdout}"
-    elif data.embodiments:
-        tail = f"same-{'-'.join(data.embodiments)}"
-    else:
-        tail = "all"
-    return Path("runs/pretrain") / f"{config.algo}-{tail}"
+    return Path("runs/pretrain") / pretrain_run_name(config.algo, data.holdout, data.embodiments)
 
 
 class PretrainProgress:
@@ -120,7 +115,11 @@ def pretrain(
         typer.Option(help="Train on these embodiments only, comma-separated (same-embodiment)."),
     ] = None,
     algo: Annotated[
-        str | None, typer.Option(help="Representation algorithm: tcc (alias xirl).")
+        str | None,
+        typer.Option(
+            help="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
+            "imagenet or simclr (the paper's baselines; docs/pretrain.md)."
+        ),
     ] = None,
     out: Annotated[
         Path | None,
@@ -141,7 +140,7 @@ def pretrain(
     device: DeviceOption = None,
     resume: ResumeOption = False,
 ) -> None:
-    """Pretrain an encoder on demo videos (TCC), resumably; writes a run folder."""
+    """Pretrain an encoder on demo videos (TCC or a baseline), resumably; writes a run folder."""
     console = Console(stderr=True)
     with user_errors(as_settings=True):
         flags = shorthand_layer(data, holdout, embodiments, algo, max_iters, device)

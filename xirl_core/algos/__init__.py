@@ -1,11 +1,31 @@
 """Representation algorithms, by name: adding one is a file and a line here."""
 
 from xirl_core.algos.base import Algorithm, VideoBatch
+from xirl_core.algos.goal_classifier import GoalClassifier
+from xirl_core.algos.imagenet import ImageNet
+from xirl_core.algos.lifs import LIFS
+from xirl_core.algos.simclr import SimCLR
 from xirl_core.algos.tcc import TCC
+from xirl_core.algos.tcn import TCN
 
 ALGORITHMS: dict[str, type[Algorithm]] = {
     "tcc": TCC,
     "xirl": TCC,  # the paper's name for its TCC representation
+    "tcn": TCN,
+    "lifs": LIFS,
+    "goal-classifier": GoalClassifier,
+    "imagenet": ImageNet,
+    "simclr": SimCLR,
 }
 
-__all__ = ["ALGORITHMS", "Algorithm", "TCC", "VideoBatch"]
+__all__ = [
+    "ALGORITHMS",
+    "LIFS",
+    "TCC",
+    "TCN",
+    "Algorithm",
+    "GoalClassifier",
+    "ImageNet",
+    "SimCLR",
+    "VideoBatch",
+]

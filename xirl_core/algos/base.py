@@ -1,20 +1,40 @@
-"""What an algorithm is to the shared trainer: a frame sampler name and a loss.
+"""What an algorithm is to the shared trainer: a frame sampler, its settings and a loss.
 
-``Algorithm.compute_loss`` (the fixed public method) embeds a batch's B*T frames in
-one forward pass, with the encoder in training mode so BatchNorm normalises over all
-of them (spec: Encoder), reshapes to (B, T, D) and hands that to the one hook a
-subclass fills, ``_loss``. The trainer (``xirl_core.train.pretrain``) never knows
-which algorithm it runs.
+``Algorithm.compute_loss`` (the fixed public method) embeds a batch's frames in one
+forward pass, with the encoder in training mode so BatchNorm normalises over all of
+them (spec: Encoder), reshapes to (B, T, D) and hands that to the one hook a subclass
+fills, ``_loss``. The trainer (``xirl_core.train.pretrain``) never knows which
+algorithm it runs; what an algorithm needs of it is declared here, as class attributes
+it reads:
+
+| attribute | default | what the trainer does with it |
+|---|---|---|
+| ``frame_sampler`` | - | the ``FRAME_SAMPLERS`` name that picks each video's frames |
+| ``loss_config`` | - | the pydantic model of the ``loss`` settings |
+| ``presets`` | {} | its layer over each shared preset (frames per video, iterations...) |
+| ``required_model`` | {} | model settings it needs (a 1-logit head, no head), validated |
+| ``trains`` | True | False: no iterations, the encoder as initialised is the model |
+| ``uses_features`` | False | ``_loss`` also gets the pooled backbone features (B, T, F) |
+| ``second_view`` | False | the batch carries a second, independent augmentation of its frames |
+| ``augment_per_frame`` | False | augmentation draws per frame instead of per video |
+| ``reward_kind`` | goal_distance | the ``xirl_core.reward`` kind ``embed-goal`` writes |
+
+An algorithm may own trainable modules (``self.modules``, filled by ``setup`` once the
+encoder exists): the trainer optimises their parameters with the encoder's and keeps
+their state in the checkpoint.
 """
 
 from __future__ import annotations
 
 import abc
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import torch
 from torch import nn
+
+from xirl_core.config.pretrain import LossConfig
 
 
 @dataclass(frozen=True)
@@ -24,12 +44,17 @@ class VideoBatch:
     frames: torch.Tensor  # float32 (B, T, 3, H, W) in [0, 1], augmented for training
     frame_idxs: torch.Tensor  # int64 (B, T), indices into each video
     num_frames: torch.Tensor  # int64 (B,), each video's frame count
+    # float32 (B, T, 3, H, W): the same frames augmented again, independently (only for
+    # an algorithm with ``second_view``; un-augmented in validation, like ``frames``).
+    second_view: torch.Tensor | None = None
 
     def to(self, device: torch.device) -> VideoBatch:
+        second = self.second_view
         return VideoBatch(
             frames=self.frames.to(device, non_blocking=True),
             frame_idxs=self.frame_idxs.to(device),
             num_frames=self.num_frames.to(device),
+            second_view=None if second is None else second.to(device, non_blocking=True),
         )
 
 
@@ -38,17 +63,54 @@ class Algorithm(abc.ABC):
 
     name: ClassVar[str]
     frame_sampler: ClassVar[str]  # a key of xirl_core.data.samplers.FRAME_SAMPLERS
+    loss_config: ClassVar[type[LossConfig]]  # its `loss` settings
     # False: the encoder is used as initialised (no iterations), e.g. ImageNet features.
     trains: ClassVar[bool] = True
     # preset name -> a settings layer over that shared preset (frames per video, iterations...)
     presets: ClassVar[dict[str, dict[str, Any]]] = {}
+    # model setting -> the value this algorithm needs (in every preset, and validated)
+    required_model: ClassVar[dict[str, Any]] = {}
+    uses_features: ClassVar[bool] = False
+    second_view: ClassVar[bool] = False
+    augment_per_frame: ClassVar[bool] = False
+    reward_kind: ClassVar[str] = "goal_distance"  # a key of xirl_core.reward.REWARD_KINDS
+
+    def __init__(self, generator: torch.Generator | None = None) -> None:
+        # Draws of a stochastic loss (None: torch's global generator); the trainer
+        # checkpoints it. State that advances with every batch, not a setting.
+        self.generator = generator
+        self.modules = nn.ModuleDict()
+
+    @classmethod
+    def from_settings(
+        cls, settings: Mapping[str, Any], generator: torch.Generator | None = None
+    ) -> Algorithm:
+        """The algorithm with its ``loss_config`` fields as plain keyword arguments."""
+        return cls(**settings, generator=generator)
+
+    def setup(self, feature_dim: int) -> None:  # noqa: B027 (a hook; default: nothing)
+        """Build the algorithm's own modules for an encoder of ``feature_dim`` pooled
+        features (called once, seeded, after the encoder is built); default: none."""
 
     def compute_loss(self, encoder: nn.Module, batch: VideoBatch) -> dict[str, torch.Tensor]:
-        """``{"loss": scalar}`` of ``batch``; the encoder's mode is left to the caller."""
-        b, t = batch.frames.shape[:2]
-        embs = encoder(batch.frames.flatten(0, 1)).view(b, t, -1)
-        return {"loss": self._loss(embs, batch)}
+        """``{"loss": scalar}`` of ``batch``; the encoder's mode is left to the caller.
+
+        With a second view the embeddings are (2B, T, D), rows B.. the second view's."""
+        t = batch.frames.shape[1]
+        frames = batch.frames
+        if batch.second_view is not None:
+            frames = torch.cat([frames, batch.second_view])
+        flat = frames.flatten(0, 1)
+        if not self.uses_features:
+            embs = encoder(flat)
+            return {"loss": self._loss(embs.view(-1, t, embs.shape[-1]), batch)}
+        embs, features = encoder.forward_with_features(flat)
+        features = features.view(-1, t, features.shape[-1])
+        return {"loss": self._loss(embs.view(-1, t, embs.shape[-1]), batch, features)}
 
     @abc.abstractmethod
-    def _loss(self, embs: torch.Tensor, batch: VideoBatch) -> torch.Tensor:
-        """The scalar loss of embeddings (B, T, D) of ``batch``."""
+    def _loss(
+        self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """The scalar loss of embeddings (B, T, D) of ``batch`` (and, for an algorithm
+        with ``uses_features``, its pooled backbone features (B, T, F))."""

@@ -1,4 +1,4 @@
-"""Building a command's config from layers: preset, then YAML file, then ``--set``, then flags.
+"""Building a command's config from layers: preset, then YAML file, then flags, then ``--set``.
 
 Every command that trains something (``xirl pretrain``, ``xirl train-rl``) resolves its
 settings the same way, so a researcher learns one rule: later layers win, a key is a
@@ -50,9 +50,16 @@ def parse_set(item: str) -> tuple[list[str], Any]:
     return path, value
 
 
-def check_path(model: type[BaseModel], path: list[str]) -> None:
-    """Refuse a dotted key that names no field, listing the fields at that level."""
+def check_path(
+    model: type[BaseModel], path: list[str], data: Mapping[str, Any] | None = None
+) -> None:
+    """Refuse a dotted key that names no field, listing the fields at that level.
+
+    ``data`` is the settings so far: a model whose section's type depends on another of
+    its settings says which through a classmethod ``section_model(name, data)`` (the
+    pretraining ``loss`` section is the chosen algorithm's)."""
     current: type[BaseModel] | None = model
+    level: Any = data or {}
     for depth, name in enumerate(path):
         if current is None:
             parent = ".".join(path[:depth])
@@ -60,10 +67,12 @@ def check_path(model: type[BaseModel], path: list[str]) -> None:
         fields = current.model_fields
         if name not in fields:
             where = ".".join(path[:depth]) or "the top level"
-            raise XirlError(
-                f"unknown setting {'.'.join(path)!r}; keys at {where}: {', '.join(fields)}"
-            )
-        current = _sub_model(fields[name].annotation)
+            keys = ", ".join(fields) or "none"
+            raise XirlError(f"unknown setting {'.'.join(path)!r}; keys at {where}: {keys}")
+        chooser = getattr(current, "section_model", None)
+        chosen = chooser(name, level if isinstance(level, Mapping) else {}) if chooser else None
+        current = chosen or _sub_model(fields[name].annotation)
+        level = level.get(name) if isinstance(level, Mapping) else None
 
 
 def _sub_model(annotation: Any) -> type[BaseModel] | None:
@@ -79,7 +88,7 @@ def apply_sets(model: type[BaseModel], data: Mapping[str, Any], sets: Iterable[s
     out = copy.deepcopy(dict(data))
     for item in sets:
         path, value = parse_set(item)
-        check_path(model, path)
+        check_path(model, path, out)
         node = out
         for name in path[:-1]:
             if not isinstance(node.get(name), dict):

@@ -1,11 +1,19 @@
-"""Settings of ``xirl pretrain``: learn an image encoder from demo videos (TCC first).
+"""Settings of ``xirl pretrain``: learn an image encoder from demo videos.
 
 Sub-models group the settings by the part they feed: ``data`` (which videos, how
 many per batch), ``model`` (the encoder), ``optim``, ``loss``, ``augment`` and
 ``train`` (iterations, seed, device, logging). The model's defaults are the ``cpu``
-preset (a small CNN at 64 px, chosen by measurement on a 2-core CPU); ``paper`` is a
-layer of the reference implementation's values over them (``PRETRAIN_PRESETS``;
-docs/pretrain.md lists the paper's text beside them).
+preset of TCC (a small CNN at 64 px, chosen by measurement on a 2-core CPU); ``paper``
+is a layer of the reference implementation's values over them (``PRETRAIN_PRESETS``;
+docs/pretrain.md lists the paper's text beside them), and each algorithm adds its own
+layer on top (``pretrain_preset``).
+
+``loss`` holds the chosen algorithm's own settings: each algorithm declares a
+``LossConfig`` subclass (``Algorithm.loss_config``), and ``loss`` is validated against
+the one of ``algo``, so a new algorithm brings its settings without touching this
+module. Settings an algorithm needs elsewhere (``Algorithm.required_model``, a
+non-training algorithm's zero iterations) are checked here too, each error naming its
+key.
 """
 
 from __future__ import annotations
@@ -14,7 +22,16 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BeforeValidator, Field, field_validator, model_validator
+from pydantic import (
+    BeforeValidator,
+    Field,
+    SerializeAsAny,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from xirl_core.config.augment import AugmentConfig
 from xirl_core.config.base import XirlConfig
@@ -37,7 +54,7 @@ def _preset(value: Any) -> str:
 PresetName = Annotated[str, BeforeValidator(_preset)]
 
 
-def _registry_name(kind: str, registry: Callable[[], Mapping[str, Any]]) -> BeforeValidator:
+def registry_name(kind: str, registry: Callable[[], Mapping[str, Any]]) -> BeforeValidator:
     """A validator accepting the keys of a registry, imported only when validating (the
     registries live beside torch code, which the config module should not import)."""
 
@@ -62,16 +79,13 @@ def _encoders() -> Mapping[str, Any]:
     return ENCODERS
 
 
-def _loss_types() -> Mapping[str, Any]:
-    from xirl_core.losses.tcc import LOSS_TYPES
-
-    return LOSS_TYPES
-
-
-def _similarities() -> Mapping[str, Any]:
-    from xirl_core.losses.tcc import SIMILARITIES
-
-    return SIMILARITIES
+def setting_error(loc: tuple[str, ...], value: Any, message: str) -> ValidationError:
+    """A validation error of the setting at ``loc`` (raised from a model validator, so
+    the CLI's one-line error names that key, not the whole config)."""
+    error = PydanticCustomError("xirl_setting", "{message}", {"message": message})
+    return ValidationError.from_exception_data(
+        "PretrainConfig", [InitErrorDetails(type=error, loc=loc, input=value)]
+    )
 
 
 class PretrainDataConfig(XirlConfig):
@@ -124,7 +138,7 @@ class PretrainDataConfig(XirlConfig):
 class ModelConfig(XirlConfig):
     """The encoder phi."""
 
-    encoder: Annotated[str, _registry_name("encoder", _encoders)] = Field(
+    encoder: Annotated[str, registry_name("encoder", _encoders)] = Field(
         "small_cnn", description="Encoder architecture: small_cnn or resnet18."
     )
     width: int | None = Field(
@@ -141,12 +155,18 @@ class ModelConfig(XirlConfig):
         description="Stride-2 blocks of small_cnn (default 4) or stages of resnet18 (1-4, "
         "default 4).",
     )
-    embedding_dim: int = Field(32, ge=1, le=4096, description="Embedding size D (spec: 32).")
+    embedding_dim: int | None = Field(
+        32,
+        ge=1,
+        le=4096,
+        description="Embedding size D (spec: 32); null: no head, the backbone's pooled "
+        "features are the embedding (512 for resnet18).",
+    )
     init: Literal["random", "imagenet"] = Field(
         "random",
         description="Initial weights: random, or imagenet (resnet18 only: a torchvision "
         "checkpoint from `weights` or the torch hub cache; random, with a warning, when "
-        "there is none).",
+        "there is none, except for an algorithm that does not train).",
     )
     weights: Path | None = Field(
         None,
@@ -179,43 +199,9 @@ class OptimConfig(XirlConfig):
         return value
 
 
-class TCCLossConfig(XirlConfig):
-    """The TCC loss (spec: deterministic, regression_mse, l2; temperature: see below)."""
-
-    loss_type: Annotated[str, _registry_name("TCC loss type", _loss_types)] = Field(
-        "regression_mse",
-        description="regression_mse, regression_mse_var, regression_huber or classification.",
-    )
-    similarity: Annotated[str, _registry_name("TCC similarity", _similarities)] = Field(
-        "l2", description="l2 (negative squared distance / D) or cosine (dot)."
-    )
-    # 0.1, not the reference's 1.0: measured on a 3 x 27-video 64 px dataset, the small
-    # CNN at 1.0 stays at the trivial loss (~1/12) for 300 iterations whatever the lr
-    # (1e-4, 1e-3); at 0.1 valid/loss falls from 0.083 to 0.009 (docs/pretrain.md).
-    temperature: float = Field(
-        0.1, gt=0.0, description="Softmax temperature (reference: 1.0, paper text: 0.1)."
-    )
-    normalize_embeddings: bool = Field(
-        False, description="Unit-normalise embeddings inside the loss (spec: no)."
-    )
-    variance_lambda: float = Field(
-        0.001, ge=0.0, description="Weight of log variance (regression_mse_var)."
-    )
-    huber_delta: float = Field(0.1, gt=0.0, description="Huber delta (regression_huber).")
-    label_smoothing: float = Field(
-        0.1, ge=0.0, lt=1.0, description="Label smoothing (classification)."
-    )
-    stochastic_matching: bool = Field(
-        False,
-        description="Random 2-video cycles from one start frame each (spec: no, every "
-        "ordered pair and frame).",
-    )
-    num_cycles: int | None = Field(
-        None, ge=1, description="Cycles per batch with stochastic matching (default B*T)."
-    )
-    normalize_indices: bool = Field(
-        True, description="Regress time as frame index / video length (spec: yes)."
-    )
+class LossConfig(XirlConfig):
+    """The base of every algorithm's loss settings (``Algorithm.loss_config``): a
+    subclass per algorithm, its fields that algorithm's keyword arguments."""
 
 
 class TrainConfig(XirlConfig):
@@ -260,6 +246,23 @@ class TrainConfig(XirlConfig):
     tensorboard: bool = Field(
         True, description="Also write TensorBoard event files when tensorboard is installed."
     )
+    early_stopping_patience: int | None = Field(
+        None,
+        ge=1,
+        le=10_000,
+        description="Stop after this many evaluations without a new lowest valid/loss and "
+        "keep the best weights (checkpoints/best.pt, then the run's model); null: off.",
+    )
+
+    @model_validator(mode="after")
+    def _early_stopping_needs_valid_loss(self) -> TrainConfig:
+        if self.early_stopping_patience is not None and self.eval_batches == 0:
+            raise setting_error(
+                ("eval_batches",),
+                self.eval_batches,
+                "early stopping (early_stopping_patience) needs valid/loss: eval_batches >= 1",
+            )
+        return self
 
 
 # Settings that do not change what the run computes: a run folder may be resumed with
@@ -283,11 +286,19 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
 )
 
 
+# Settings added after run folders were first written, with the value that means "off":
+# left out of the fingerprint at that value, so those runs fingerprint as they always
+# did (and resume); any other value shows as a difference.
+ADDED_OFF_VALUES: dict[str, Any] = {"train.early_stopping_patience": None}
+
+
 class PretrainConfig(XirlConfig):
     """One pretraining run: a run folder with its config, metrics and checkpoints."""
 
-    algo: Annotated[str, _registry_name("algorithm", _algorithms)] = Field(
-        "tcc", description="Representation algorithm (tcc, alias xirl)."
+    algo: Annotated[str, registry_name("algorithm", _algorithms)] = Field(
+        "tcc",
+        description="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
+        "imagenet or simclr.",
     )
     preset: PresetName | None = Field(
         None, description="The preset the defaults came from (paper or cpu), as recorded."
@@ -295,7 +306,9 @@ class PretrainConfig(XirlConfig):
     data: PretrainDataConfig = Field(default_factory=PretrainDataConfig, description="Data.")
     model: ModelConfig = Field(default_factory=ModelConfig, description="Encoder.")
     optim: OptimConfig = Field(default_factory=OptimConfig, description="Optimiser.")
-    loss: TCCLossConfig = Field(default_factory=TCCLossConfig, description="TCC loss.")
+    loss: SerializeAsAny[LossConfig] = Field(
+        default_factory=dict, description="The algorithm's loss settings (its loss_config)."
+    )
     augment: AugmentConfig = Field(default_factory=AugmentConfig, description="Augmentation.")
     train: TrainConfig = Field(default_factory=TrainConfig, description="Training loop.")
 
@@ -305,13 +318,73 @@ class PretrainConfig(XirlConfig):
         """Aliases (xirl) are stored as the algorithm's own name (tcc)."""
         return _algorithms()[value].name
 
+    @field_validator("loss", mode="before")
+    @classmethod
+    def _loss_of_the_algorithm(cls, value: Any, info: ValidationInfo) -> Any:
+        """Validate ``loss`` as the chosen algorithm's ``loss_config`` (errors keep their
+        keys: loss.temperature). With an unknown ``algo`` only that error is reported."""
+        algo = info.data.get("algo")
+        if algo is None:
+            return LossConfig()
+        model = _algorithms()[algo].loss_config
+        if isinstance(value, model):
+            return value
+        if isinstance(value, LossConfig):
+            value = value.to_dict()
+        return model.model_validate(value)
+
+    @model_validator(mode="after")
+    def _what_the_algorithm_needs(self) -> PretrainConfig:
+        algorithm = _algorithms()[self.algo]
+        if not isinstance(self.loss, algorithm.loss_config):
+            raise setting_error(
+                ("loss",),
+                self.loss.to_dict(),
+                f"not the loss settings of algorithm {self.algo!r} "
+                f"({algorithm.loss_config.__name__})",
+            )
+        for key, wanted in algorithm.required_model.items():
+            got = getattr(self.model, key)
+            if got != wanted:
+                raise setting_error(
+                    ("model", key),
+                    got,
+                    f"algorithm {self.algo} needs model.{key} {_shown(wanted)}",
+                )
+        if not algorithm.trains and self.train.max_iters != 0:
+            raise setting_error(
+                ("train", "max_iters"),
+                self.train.max_iters,
+                f"algorithm {self.algo} does not train: max_iters must be 0",
+            )
+        return self
+
+    @classmethod
+    def section_model(cls, name: str, data: Mapping[str, Any]) -> type[XirlConfig] | None:
+        """The model of section ``name`` when it depends on other settings in ``data``
+        (``loss``: the chosen algorithm's), for ``--set`` key checks
+        (``xirl_core.config.layers.check_path``); None: the field's own type."""
+        if name != "loss":
+            return None
+        algos = _algorithms()
+        algo = data.get("algo", "tcc")
+        if algo not in algos:
+            raise XirlError(f"unknown algorithm {algo!r}; known: {', '.join(algos)}")
+        return algos[algo].loss_config
+
     def fingerprint(self, resumable: frozenset[str] = RESUMABLE_FIELDS) -> dict[str, Any]:
-        """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left out)."""
-        return super().fingerprint(resumable)
+        """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left
+        out, and ``ADDED_OFF_VALUES`` where they are off)."""
+        return {
+            k: v
+            for k, v in super().fingerprint(resumable).items()
+            if not (k in ADDED_OFF_VALUES and v == ADDED_OFF_VALUES[k])
+        }
 
 
 # Each preset is a layer over the model's defaults (which are the cpu preset's values):
 # a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
+# The loss settings are the algorithm's own (``Algorithm.presets``).
 PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
     # The reference implementation's values (spec: "Preset paper"); the paper's text
     # differs on several (docs/pretrain.md lists both).
@@ -319,12 +392,6 @@ PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
         "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
         "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
         "optim": {"lr": 1e-5, "weight_decay": 1e-4, "betas": [0.9, 0.999]},
-        "loss": {
-            "loss_type": "regression_mse",
-            "similarity": "l2",
-            "temperature": 1.0,
-            "normalize_embeddings": False,
-        },
         "augment": {"crop": {"scale": [0.8, 1.0]}},
         "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
     },
@@ -342,8 +409,9 @@ def default_preset() -> str:
 
 def pretrain_preset(name: str, algo: str = "tcc") -> dict[str, Any]:
     """The layer of preset ``name`` for algorithm ``algo``: the shared preset, then the
-    algorithm's own values for that preset (``Algorithm.presets``), with ``algo`` and
-    ``preset`` recorded in it."""
+    algorithm's own values for that preset (``Algorithm.presets``) and the model
+    settings it needs (``Algorithm.required_model``), with ``algo`` and ``preset``
+    recorded in it."""
     from xirl_core.algos import ALGORITHMS
     from xirl_core.config.layers import deep_merge
 
@@ -353,5 +421,13 @@ def pretrain_preset(name: str, algo: str = "tcc") -> dict[str, Any]:
         raise XirlError(str(exc)) from None
     if algo not in ALGORITHMS:
         raise XirlError(f"unknown algorithm {algo!r}; known: {', '.join(ALGORITHMS)}")
-    own = ALGORITHMS[algo].presets.get(name, {})
+    algorithm = ALGORITHMS[algo]
+    own = algorithm.presets.get(name, {})
+    if algorithm.required_model:
+        own = deep_merge(own, {"model": algorithm.required_model})
     return {**deep_merge(PRETRAIN_PRESETS[name], own), "algo": algo, "preset": name}
+
+
+def _shown(value: Any) -> str:
+    """A setting's value as a user types it in YAML (None -> null)."""
+    return "null" if value is None else repr(value)

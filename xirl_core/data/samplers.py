@@ -17,6 +17,16 @@ nearest neighbour extra weight on them and two rows with one frame but different
 classification labels. (The reference returned ``range(T)`` for a short video: indices
 past its end.) Which rule applies is ``FrameSampler.batch_num_frames``, a method a
 sampler may override.
+
+The samplers (``FRAME_SAMPLERS``; spec: Baselines), for a video of L frames:
+
+- ``uniform`` (TCC, SimCLR): T' sorted distinct frames, uniformly at random;
+- ``window`` (TCN): one contiguous window start .. start + T' - 1, start uniform;
+- ``strided`` (LIFS): T' frames evenly spaced from the first to the last, no
+  randomness: index k of every video is at the share k / (T' - 1) of its length, so
+  the videos of a batch are aligned in time;
+- ``goal`` (goal classifier): first a goal frame, uniform among the last 5, then T' - 1
+  sorted distinct frames from before it.
 """
 
 from __future__ import annotations
@@ -45,7 +55,8 @@ class FrameSampler(abc.ABC):
     def sample(
         self, num_frames: Sequence[int], frames_per_video: int, rng: np.random.Generator
     ) -> np.ndarray:
-        """int64 (len(num_frames), T'); T' = ``batch_num_frames(...)``, rows sorted."""
+        """int64 (len(num_frames), T'); T' = ``batch_num_frames(...)``; distinct indices in
+        each row, sorted except where the sampler says otherwise ("goal")."""
         if frames_per_video < 1:
             raise XirlError(f"frames per video must be >= 1, got {frames_per_video}")
         if min(num_frames) < 1:
@@ -69,8 +80,49 @@ class UniformFrameSampler(FrameSampler):
         return np.sort(rng.choice(num_frames, size=t, replace=False))
 
 
+class WindowFrameSampler(FrameSampler):
+    """One contiguous window of T frames at a uniformly random start (TCN: positives and
+    negatives are defined by their distance in frames, so the window keeps every frame)."""
+
+    def _sample(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:
+        start = int(rng.integers(0, num_frames - t + 1))
+        return np.arange(start, start + t)
+
+
+class StridedFrameSampler(FrameSampler):
+    """T frames evenly spaced from the first to the last (LIFS's time alignment); draws
+    nothing from ``rng``. Distinct because the spacing (L - 1) / (T - 1) is at least 1."""
+
+    def _sample(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:
+        if t == 1:
+            return np.zeros(1, dtype=np.int64)
+        return np.round(np.linspace(0, num_frames - 1, t)).astype(np.int64)
+
+
+# The goal frame is one of a video's last GOAL_FRAMES frames (spec: Baselines, goal
+# classifier, the reference's rule; the paper's text says the last frame only).
+GOAL_FRAMES = 5
+
+
+class GoalFrameSampler(FrameSampler):
+    """Index 0: a goal frame, uniform among the last ``GOAL_FRAMES`` frames; then T - 1
+    sorted distinct frames from before it (the goal classifier's negatives).
+
+    With a short video the goal is drawn from the frames that leave T - 1 before it, so
+    a video of exactly T frames gives its last frame as the goal and all others."""
+
+    def _sample(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:
+        lowest = max(num_frames - GOAL_FRAMES, t - 1)
+        goal = int(rng.integers(lowest, num_frames))
+        before = np.sort(rng.choice(goal, size=t - 1, replace=False))
+        return np.concatenate([[goal], before])
+
+
 FRAME_SAMPLERS: dict[str, type[FrameSampler]] = {
     "uniform": UniformFrameSampler,
+    "window": WindowFrameSampler,
+    "strided": StridedFrameSampler,
+    "goal": GoalFrameSampler,
 }
 
 

@@ -4,9 +4,18 @@
 (``xirl_core.train.factory.build_encoder`` is the one place that reads the config):
 ``small_cnn`` (below, trained from scratch) and ``resnet18`` (``xirl_core.models.resnet``,
 torchvision parameter names, so an ImageNet checkpoint can be loaded into it).
-Every encoder has an ``embedding_dim`` attribute and uses BatchNorm: the trainer keeps
-it in training mode on the B*T frames of a batch, and embedding for the goal, the
-reward and evaluation switches it to eval mode (``xirl_core.models.embedder``).
+Every encoder uses BatchNorm: the trainer keeps it in training mode on the B*T frames
+of a batch, and embedding for the goal, the reward and evaluation switches it to eval
+mode (``xirl_core.models.embedder``).
+
+What the trainer and the algorithms rely on, on every encoder:
+
+- ``feature_dim``: the size of the pooled backbone features (before the head);
+- ``embedding_dim``: the size of ``forward``'s output; ``embedding_dim=None`` builds no
+  head (``head`` is the identity), so the embedding is the pooled features themselves
+  (the ImageNet baseline's 512-d ResNet-18 features);
+- ``forward_with_features(x)``: (embeddings, pooled features) of one forward pass, for
+  algorithms that train something on the features as well (LIFS's decoder).
 """
 
 from __future__ import annotations
@@ -16,7 +25,7 @@ from collections.abc import Callable
 import torch
 from torch import nn
 
-from xirl_core.models.resnet import ResNet18
+from xirl_core.models.resnet import ResNet18, make_head
 
 
 class SmallCNN(nn.Module):
@@ -25,17 +34,19 @@ class SmallCNN(nn.Module):
     Channels start at ``width`` and double per block up to ``8 * width``. Meant for
     32-128 px inputs trained from scratch on a CPU: at 64 px, ``depth`` 4 leaves a
     4 x 4 map before the pool. The output is a plain linear embedding (no norm), as the
-    reference's ResNet-18 head (spec: Encoder, "one Linear(512, 32)").
+    reference's ResNet-18 head (spec: Encoder, "one Linear(512, 32)"); with
+    ``embedding_dim=None`` there is no head and the pooled features are the output.
+    ``features`` is the conv stack (a module, not a method as on the ResNet: the name
+    is in the state dicts of existing checkpoints).
     """
 
-    def __init__(self, embedding_dim: int = 32, width: int = 32, depth: int = 4) -> None:
+    def __init__(self, embedding_dim: int | None = 32, width: int = 32, depth: int = 4) -> None:
         super().__init__()
-        if embedding_dim < 1 or width < 1 or depth < 1:
+        if (embedding_dim is not None and embedding_dim < 1) or width < 1 or depth < 1:
             raise ValueError(
                 f"embedding_dim, width and depth must be >= 1, got {embedding_dim}, "
                 f"{width}, {depth}"
             )
-        self.embedding_dim = embedding_dim
         layers: list[nn.Module] = []
         channels = 3
         for i in range(depth):
@@ -47,7 +58,13 @@ class SmallCNN(nn.Module):
             ]
             channels = out
         self.features = nn.Sequential(*layers)
-        self.head = nn.Linear(channels, embedding_dim)
+        self.feature_dim = channels
+        self.head, self.embedding_dim = make_head(channels, embedding_dim)
+
+    def forward_with_features(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(embeddings (N, embedding_dim), pooled features (N, feature_dim))."""
+        pooled = self.features(x).mean(dim=(-2, -1))
+        return self.head(pooled), pooled
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.features(x).mean(dim=(-2, -1)))

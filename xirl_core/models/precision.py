@@ -54,9 +54,20 @@ class FastEncoder(nn.Module):
     def embedding_dim(self) -> int:
         return int(self.encoder.embedding_dim)
 
+    @property
+    def feature_dim(self) -> int:
+        return int(self.encoder.feature_dim)
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if self.channels_last:
-            x = x.contiguous(memory_format=torch.channels_last)
         with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=self.bf16):
-            out = self.encoder(x)
+            out = self.encoder(self._layout(x))
         return out.float()
+
+    def forward_with_features(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The encoder's (embeddings, pooled features), both fp32."""
+        with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+            embs, features = self.encoder.forward_with_features(self._layout(x))
+        return embs.float(), features.float()
+
+    def _layout(self, x: torch.Tensor) -> torch.Tensor:
+        return x.contiguous(memory_format=torch.channels_last) if self.channels_last else x

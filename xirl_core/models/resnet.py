@@ -4,7 +4,9 @@ The backbone (``conv1``, ``bn1``, ``layer1`` .. ``layer4``) uses the same module
 and shapes as torchvision's ImageNet model, so its checkpoint (``resnet18-*.pth`` in the
 torch hub cache) loads into it with :func:`load_imagenet_weights`; torchvision itself is
 not needed. Instead of the 1000-way ``fc`` the encoder ends in ``head``, a
-``Linear(feature_dim, embedding_dim)`` (the reference's "one Linear(512, 32)").
+``Linear(feature_dim, embedding_dim)`` (the reference's "one Linear(512, 32)"), or
+none (``embedding_dim=None``: the 512-d pooled features are the embedding, the
+ImageNet baseline of the spec).
 
 Input is float (N, 3, H, W) in [0, 1] with no ImageNet mean/std normalisation, as in
 the XIRL reference. Nothing here downloads anything.
@@ -62,14 +64,13 @@ class ResNet18(nn.Module):
     Only ``width=64, depth=4`` fits the ImageNet checkpoint.
     """
 
-    def __init__(self, embedding_dim: int = 32, width: int = 64, depth: int = 4) -> None:
+    def __init__(self, embedding_dim: int | None = 32, width: int = 64, depth: int = 4) -> None:
         super().__init__()
-        if embedding_dim < 1 or width < 1 or not 1 <= depth <= 4:
+        if (embedding_dim is not None and embedding_dim < 1) or width < 1 or not 1 <= depth <= 4:
             raise ValueError(
                 "embedding_dim and width must be >= 1 and depth in 1..4, got "
                 f"{embedding_dim}, {width}, {depth}"
             )
-        self.embedding_dim = embedding_dim
         self.width = width
         self.depth = depth
         self.conv1 = nn.Conv2d(3, width, kernel_size=7, stride=2, padding=3, bias=False)
@@ -91,7 +92,7 @@ class ResNet18(nn.Module):
                 nn.init.ones_(module.weight)
                 nn.init.zeros_(module.bias)
         # Created after the loop above so it keeps nn.Linear's default init.
-        self.head = nn.Linear(channels, embedding_dim)
+        self.head, self.embedding_dim = make_head(channels, embedding_dim)
 
     def stages(self) -> list[nn.Module]:
         return [getattr(self, f"layer{i + 1}") for i in range(self.depth)]
@@ -103,8 +104,21 @@ class ResNet18(nn.Module):
             x = stage(x)
         return x.mean(dim=(-2, -1))
 
+    def forward_with_features(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(embeddings (N, embedding_dim), pooled features (N, feature_dim))."""
+        pooled = self.features(x)
+        return self.head(pooled), pooled
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.features(x))
+
+
+def make_head(feature_dim: int, embedding_dim: int | None) -> tuple[nn.Module, int]:
+    """(head, embedding size): ``Linear(feature_dim, embedding_dim)``, or for ``None`` no
+    head at all (the identity; the embedding is the features)."""
+    if embedding_dim is None:
+        return nn.Identity(), feature_dim
+    return nn.Linear(feature_dim, embedding_dim), embedding_dim
 
 
 def imagenet_search_dir() -> Path:

@@ -1,96 +1,86 @@
-"""``embed_goal``: the goal embedding and the reward's scale, from a run's training videos.
+"""``embed_goal``: what a run's reward needs, from its training videos.
 
-Spec: Pipeline, step 3. g = mean over the training videos (train split, the run's
-training embodiments) of phi(last frame); distance_scale = 1 / mean over the same
-videos of ||phi(first frame) - g||_2. Frames go through ``preprocess_frames`` without
-augmentation (the reference used augmented frames here: spec FIX).
+Spec: Pipeline, step 3. The first and last frames of every training video (train
+split, the run's training embodiments) go through ``preprocess_frames`` without
+augmentation (the reference used augmented frames here: spec FIX) and the run's
+encoder; the run's reward kind (``Algorithm.reward_kind``, ``REWARD_KINDS``) makes its
+files from them: for the distance-to-goal reward, g = mean phi(last frame) in
+``goal.npy`` and distance_scale = 1 / mean ||phi(first frame) - g||_2; the goal
+classifier needs nothing embedded and only records its probabilities on those frames.
 
-Writes ``goal.npy`` (float32 (D,)) and ``reward.json`` into the run folder; the reward
-model (``load_reward``) refuses a run without them, or whose checkpoint changed since.
+Writes ``reward.json`` (the kind, its settings, the render size, and the checkpoint it
+was made from with its sha256) into the run folder; ``load_reward`` refuses a run
+without it, or whose checkpoint changed since.
 """
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
+from xirl_core.algos import ALGORITHMS
 from xirl_core.data import frames as codec
 from xirl_core.data.dataset import VideoRecord, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.errors import DatasetError, RewardError
-from xirl_core.io import atomic_write_bytes, atomic_write_json, npy_bytes
+from xirl_core.io import atomic_write_json
 from xirl_core.preprocess import resize_frames
-from xirl_core.reward.distances import DISTANCES
+from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION, file_sha256
+from xirl_core.reward.model import REWARD_KINDS
 from xirl_core.train import run_folder as rf
 
-GOAL_FILE = "goal.npy"
-REWARD_FILE = "reward.json"
-REWARD_VERSION = 1
-
-
-def file_sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
+__all__ = ["GOAL_FILE", "REWARD_FILE", "describe_reward", "embed_goal", "file_sha256"]
 
 
 def embed_goal(
     run_dir: Path,
     data_root: Path | None = None,
-    distance: str = "l2",
+    distance: str | None = None,
     device: str | torch.device = "cpu",
     batch_size: int = 256,
 ) -> dict[str, Any]:
     """Embed the goal of ``run_dir``; returns what it wrote to ``reward.json``.
 
-    ``data_root`` defaults to the dataset the run was trained on (its metadata).
+    ``data_root`` defaults to the dataset the run was trained on (its metadata);
+    ``distance`` (distance-to-goal rewards only) defaults to ``l2``.
     """
     run = Path(run_dir)
-    if distance not in DISTANCES:
-        raise RewardError(f"unknown distance {distance!r}; known: {', '.join(DISTANCES)}")
     metadata = rf.load_metadata(run)
+    kind = REWARD_KINDS[ALGORITHMS[rf.load_config(run).algo].reward_kind]
     root = Path(data_root) if data_root is not None else Path(metadata["dataset"])
     embodiments = metadata["embodiments"]
     records = list_videos(root, "train", embodiments)
     if not records:
         raise DatasetError(f"no training videos of {embodiments} in {root / 'train'}")
-    checkpoint = rf.latest_checkpoint(run)
+    checkpoint = rf.model_checkpoint(run)
     if checkpoint is None:
         raise RewardError(f"{run} has no checkpoint yet: train it with `xirl pretrain`")
-    embedder = rf.load_embedder(run, device)
+    embedder = rf.load_embedder(run, device, checkpoint)
     pairs = np.stack([_first_and_last(r, embedder.image_size) for r in records])
-    first = embedder.embed(pairs[:, 0], batch_size)
-    goal = embedder.embed(pairs[:, 1], batch_size).mean(dim=0)
-    mean_distance = float(DISTANCES["l2"](first, goal).mean())
-    if not mean_distance > 0.0:
-        raise RewardError(
-            f"the first frames of {run}'s training videos embed onto their goal "
-            "(mean distance 0): the encoder is degenerate, no reward scale exists"
-        )
+    own = kind.embed(run, embedder, pairs, distance, batch_size)
     info = {
         "version": REWARD_VERSION,
-        "distance": distance,
-        "distance_scale": 1.0 / mean_distance,
-        "mean_first_frame_distance": mean_distance,
+        "kind": kind.name,
+        **own,
         "render_size": _render_size(root, records[0]),
         "image_size": embedder.image_size,
         "embedding_dim": embedder.embedding_dim,
         "num_videos": len(records),
         "embodiments": embodiments,
         "dataset": str(root.resolve()),
-        "goal_file": GOAL_FILE,
         "checkpoint": checkpoint.relative_to(run).as_posix(),
         "checkpoint_sha256": file_sha256(checkpoint),
     }
-    atomic_write_bytes(run / GOAL_FILE, npy_bytes(goal.cpu().numpy().astype(np.float32)))
     atomic_write_json(run / REWARD_FILE, info)
     return info
+
+
+def describe_reward(info: dict[str, Any]) -> str:
+    """One line on a reward.json's reward (its kind's summary)."""
+    return REWARD_KINDS[info.get("kind", "goal_distance")].summary(info)
 
 
 def _first_and_last(record: VideoRecord, size: int) -> np.ndarray:

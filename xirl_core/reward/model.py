@@ -1,31 +1,66 @@
-"""The learned reward: frames -> -distance_scale * distance(phi(frame), goal).
+"""The learned rewards, one class per kind, and ``load_reward``, the one reward interface.
 
-``load_reward(run)`` is the one reward interface of train-rl, visualize and eval. It
-reads what ``embed_goal`` wrote, checks that the checkpoint is still the one the goal
-was embedded with, and returns a ``RewardModel``: a callable on uint8 RGB frames
-(N, H, W, 3) of any size (they go through ``preprocess_frames``), one forward pass in
-eval mode without gradients. ``render_size`` is the resolution the encoder's training
-frames were rendered at: render env frames at that size before calling it, so they
-look like the demos (spec: Names).
+A ``RewardModel`` is a callable on uint8 RGB frames (N, H, W, 3) of any size (they go
+through ``preprocess_frames``): one forward pass of the run's encoder in eval mode
+without gradients, then the kind's map from embeddings to rewards. ``render_size`` is
+the resolution the encoder's training frames were rendered at: render env frames at
+that size before calling it, so they look like the demos (spec: Names).
+
+Reward kinds (``REWARD_KINDS``; an algorithm names its own, ``Algorithm.reward_kind``):
+
+- ``goal_distance``: -distance_scale * distance(phi(frame), g), <= 0 (spec: Pipeline,
+  step 4); files goal.npy and reward.json;
+- ``goal_probability``: sigmoid(logit(frame)) in [0, 1], the goal classifier's
+  probability that the frame is a goal frame; file reward.json.
+
+``load_reward(run)`` reads what ``embed_goal`` wrote, checks that the checkpoint is
+still the one it was made from, and builds the kind's model. Each kind also makes its
+files (``RewardKind.embed``) and says in one line what it wrote (``summary``).
 """
 
 from __future__ import annotations
 
+import abc
 import json
 from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 
 from xirl_core.errors import RewardError
+from xirl_core.io import atomic_write_bytes, npy_bytes
 from xirl_core.models.embedder import Embedder
 from xirl_core.reward.distances import DISTANCES
-from xirl_core.reward.goal import GOAL_FILE, REWARD_FILE, file_sha256
+from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, file_sha256
 from xirl_core.train import run_folder as rf
 
+RenderSize = int | tuple[int, int] | None
 
-class RewardModel:
-    """Callable: uint8 RGB frames (N, H, W, 3) -> float32 rewards (N,), all <= 0."""
+
+class RewardModel(abc.ABC):
+    """Callable: uint8 RGB frames (N, H, W, 3) -> float32 rewards (N,)."""
+
+    kind: ClassVar[str]
+
+    def __init__(self, embedder: Embedder, render_size: RenderSize = None) -> None:
+        self.embedder = embedder
+        self.render_size = render_size
+        self.image_size = embedder.image_size
+
+    @torch.no_grad()
+    def __call__(self, frames: np.ndarray) -> np.ndarray:
+        return self._rewards(self.embedder.embed(frames)).cpu().numpy().astype(np.float32)
+
+    @abc.abstractmethod
+    def _rewards(self, embs: torch.Tensor) -> torch.Tensor:
+        """Embeddings (N, D) -> rewards (N,)."""
+
+
+class GoalDistanceReward(RewardModel):
+    """-distance_scale * distance(phi(frame), goal): all <= 0, 0 at the goal embedding."""
+
+    kind = "goal_distance"
 
     def __init__(
         self,
@@ -33,7 +68,7 @@ class RewardModel:
         goal: np.ndarray,
         distance_scale: float,
         distance: str = "l2",
-        render_size: int | tuple[int, int] | None = None,
+        render_size: RenderSize = None,
     ) -> None:
         if distance not in DISTANCES:
             raise RewardError(f"unknown distance {distance!r}; known: {', '.join(DISTANCES)}")
@@ -42,18 +77,150 @@ class RewardModel:
                 f"goal embedding has shape {goal.shape}, the encoder embeds to "
                 f"({embedder.embedding_dim},)"
             )
-        self.embedder = embedder
+        super().__init__(embedder, render_size)
         self.goal = torch.as_tensor(goal, dtype=torch.float32, device=embedder.device)
         self.distance_scale = float(distance_scale)
         self.distance = distance
-        self.render_size = render_size
-        self.image_size = embedder.image_size
 
-    @torch.no_grad()
-    def __call__(self, frames: np.ndarray) -> np.ndarray:
-        embs = self.embedder.embed(frames)
-        dist = DISTANCES[self.distance](embs, self.goal)
-        return (-self.distance_scale * dist).cpu().numpy().astype(np.float32)
+    def _rewards(self, embs: torch.Tensor) -> torch.Tensor:
+        return -self.distance_scale * DISTANCES[self.distance](embs, self.goal)
+
+
+class GoalProbabilityReward(RewardModel):
+    """sigmoid(logit): the goal classifier's probability that a frame is a goal frame."""
+
+    kind = "goal_probability"
+
+    def __init__(self, embedder: Embedder, render_size: RenderSize = None) -> None:
+        if embedder.embedding_dim != 1:
+            raise RewardError(
+                f"a goal-probability reward needs an encoder with one output (a logit), "
+                f"this one has {embedder.embedding_dim}"
+            )
+        super().__init__(embedder, render_size)
+
+    def _rewards(self, embs: torch.Tensor) -> torch.Tensor:
+        return torch.sigmoid(embs[:, 0])
+
+
+class RewardKind(abc.ABC):
+    """How a kind of reward is made from a run (``embed``) and loaded back (``load``)."""
+
+    name: ClassVar[str]
+
+    @abc.abstractmethod
+    def embed(
+        self,
+        run: Path,
+        embedder: Embedder,
+        first_and_last: np.ndarray,
+        distance: str | None,
+        batch_size: int,
+    ) -> dict[str, Any]:
+        """Write the kind's files into ``run`` and return its reward.json fields, from the
+        training videos' first and last frames (uint8 (V, 2, S, S, 3))."""
+
+    @abc.abstractmethod
+    def load(
+        self, run: Path, info: dict[str, Any], embedder: Embedder, render_size: RenderSize
+    ) -> RewardModel:
+        """The reward model of ``info`` (reward.json); KeyError/ValueError/OSError on a
+        broken file (``load_reward`` reports them)."""
+
+    @abc.abstractmethod
+    def summary(self, info: dict[str, Any]) -> str:
+        """One line on what ``embed`` found, for the command's output."""
+
+
+class GoalDistance(RewardKind):
+    """Spec: Pipeline, step 3: g = mean phi(last frames); distance_scale = 1 / the mean
+    L2 distance of phi(first frames) to g."""
+
+    name = "goal_distance"
+
+    def embed(
+        self,
+        run: Path,
+        embedder: Embedder,
+        first_and_last: np.ndarray,
+        distance: str | None,
+        batch_size: int,
+    ) -> dict[str, Any]:
+        distance = "l2" if distance is None else distance
+        if distance not in DISTANCES:
+            raise RewardError(f"unknown distance {distance!r}; known: {', '.join(DISTANCES)}")
+        first = embedder.embed(first_and_last[:, 0], batch_size)
+        goal = embedder.embed(first_and_last[:, 1], batch_size).mean(dim=0)
+        mean_distance = float(DISTANCES["l2"](first, goal).mean())
+        if not mean_distance > 0.0:
+            raise RewardError(
+                f"the first frames of {run}'s training videos embed onto their goal "
+                "(mean distance 0): the encoder is degenerate, no reward scale exists"
+            )
+        atomic_write_bytes(run / GOAL_FILE, npy_bytes(goal.cpu().numpy().astype(np.float32)))
+        return {
+            "distance": distance,
+            "distance_scale": 1.0 / mean_distance,
+            "mean_first_frame_distance": mean_distance,
+            "goal_file": GOAL_FILE,
+        }
+
+    def load(
+        self, run: Path, info: dict[str, Any], embedder: Embedder, render_size: RenderSize
+    ) -> RewardModel:
+        goal = np.load(run / info.get("goal_file", GOAL_FILE), allow_pickle=False)
+        scale, distance = float(info["distance_scale"]), str(info["distance"])
+        return GoalDistanceReward(embedder, goal, scale, distance, render_size)
+
+    def summary(self, info: dict[str, Any]) -> str:
+        return (
+            f"distance {info['distance']}, distance_scale {info['distance_scale']:.4g} "
+            f"(mean first-frame distance {info['mean_first_frame_distance']:.4g})"
+        )
+
+
+class GoalProbability(RewardKind):
+    """The classifier is its own reward: nothing to embed; the mean probabilities of the
+    training videos' first and last frames are recorded as a check (low, high)."""
+
+    name = "goal_probability"
+
+    def embed(
+        self,
+        run: Path,
+        embedder: Embedder,
+        first_and_last: np.ndarray,
+        distance: str | None,
+        batch_size: int,
+    ) -> dict[str, Any]:
+        if distance is not None:
+            raise RewardError(
+                f"--distance is for distance-to-goal rewards; {run} is a goal classifier, "
+                "whose reward is its goal probability"
+            )
+        model = GoalProbabilityReward(embedder)
+        first = model(first_and_last[:, 0])
+        last = model(first_and_last[:, 1])
+        return {
+            "mean_first_frame_probability": float(first.mean()),
+            "mean_last_frame_probability": float(last.mean()),
+        }
+
+    def load(
+        self, run: Path, info: dict[str, Any], embedder: Embedder, render_size: RenderSize
+    ) -> RewardModel:
+        return GoalProbabilityReward(embedder, render_size)
+
+    def summary(self, info: dict[str, Any]) -> str:
+        return (
+            f"goal probability, mean {info['mean_first_frame_probability']:.3f} on first "
+            f"frames and {info['mean_last_frame_probability']:.3f} on last frames"
+        )
+
+
+REWARD_KINDS: dict[str, RewardKind] = {
+    kind.name: kind for kind in (GoalDistance(), GoalProbability())
+}
 
 
 def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardModel:
@@ -64,23 +231,29 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
         raise RewardError(
             f"{run} has no {REWARD_FILE}: embed its goal first with `xirl embed-goal {run}`"
         )
+    redo = f"redo it with `xirl embed-goal {run}`"
     try:
         info = json.loads(path.read_text(encoding="utf-8"))
-        goal = np.load(run / info.get("goal_file", GOAL_FILE), allow_pickle=False)
+        kind = REWARD_KINDS.get(info.get("kind", GoalDistance.name))
         expected = info["checkpoint_sha256"]
         checkpoint = run / info["checkpoint"]
-        scale, distance = float(info["distance_scale"]), str(info["distance"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise RewardError(f"unreadable reward of {run} ({exc}); {redo}") from exc
+    if kind is None:
         raise RewardError(
-            f"unreadable reward of {run} ({exc}); redo it with `xirl embed-goal {run}`"
-        ) from exc
+            f"unknown reward kind {info.get('kind')!r} in {path}; known: "
+            f"{', '.join(REWARD_KINDS)}; {redo}"
+        )
     actual = file_sha256(checkpoint) if checkpoint.is_file() else "(missing)"
     if actual != expected:
         raise RewardError(
             f"the checkpoint {checkpoint} is not the one {run}'s goal was embedded with "
-            f"(sha256 {actual[:12]} != {expected[:12]}); redo it with `xirl embed-goal {run}`"
+            f"(sha256 {actual[:12]} != {expected[:12]}); {redo}"
         )
     render = info.get("render_size")
     render_size = tuple(render) if isinstance(render, list) else render
     embedder = rf.load_embedder(run, device, checkpoint)
-    return RewardModel(embedder, goal, scale, distance, render_size)
+    try:
+        return kind.load(run, info, embedder, render_size)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise RewardError(f"unreadable reward of {run} ({exc}); {redo}") from exc

@@ -21,7 +21,6 @@ from xirl_core.data.augment import (
     RandomResizedCrop,
     VideoAugment,
 )
-from xirl_core.losses.tcc import TCCOptions
 from xirl_core.models.encoders import ENCODERS
 from xirl_core.models.resnet import (
     find_imagenet_checkpoint,
@@ -36,6 +35,14 @@ def build_encoder(model: ModelConfig) -> nn.Module:
     return ENCODERS[model.encoder](embedding_dim=model.embedding_dim, **sizes)
 
 
+def missing_imagenet_checkpoint() -> str:
+    """Where an absent ImageNet checkpoint belongs (nothing is ever downloaded)."""
+    return (
+        "no ImageNet checkpoint: put torchvision's resnet18-*.pth in "
+        f"{imagenet_search_dir()} or pass model.weights"
+    )
+
+
 def initialise_encoder(encoder: nn.Module, model: ModelConfig) -> str:
     """Load the weights ``model.init`` asks for; returns what the encoder started from.
 
@@ -47,17 +54,15 @@ def initialise_encoder(encoder: nn.Module, model: ModelConfig) -> str:
         return "random"
     path = find_imagenet_checkpoint(model.weights)
     if path is None:
-        return (
-            "random (no ImageNet checkpoint: put torchvision's resnet18-*.pth in "
-            f"{imagenet_search_dir()} or pass model.weights)"
-        )
+        return f"random ({missing_imagenet_checkpoint()})"
     load_imagenet_weights(encoder, path)  # type: ignore[arg-type]
     return f"imagenet ({path})"
 
 
 def build_algorithm(config: PretrainConfig, generator: torch.Generator | None = None) -> Algorithm:
-    """``generator`` feeds a stochastic loss's draws (the trainer checkpoints it)."""
-    return ALGORITHMS[config.algo](options=TCCOptions(**config.loss.to_dict()), generator=generator)
+    """``generator`` feeds a stochastic loss's draws (the trainer checkpoints it). The
+    algorithm's own modules (``Algorithm.setup``) are the caller's to build."""
+    return ALGORITHMS[config.algo].from_settings(config.loss.to_dict(), generator=generator)
 
 
 def build_augment(augment: AugmentConfig) -> VideoAugment:

@@ -3,11 +3,20 @@
 One shared loop for every algorithm (``xirl_core.algos``): draw a batch (videos mixed
 across the training embodiments, the algorithm's frame sampler, per-video
 augmentation), ``algorithm.compute_loss`` with the encoder in training mode, an Adam
-step. The run folder (``xirl_core.train.run_folder``) gets the resolved config, the
-metadata, a metrics record every ``log_every`` iterations (``train/loss``, the mean
-since the last record) and every ``eval_every`` (``valid/loss`` on fixed un-augmented
-valid batches, encoder in eval mode), and a checkpoint every ``checkpoint_every`` and
-at the end.
+step on the encoder and the algorithm's own modules. The run folder
+(``xirl_core.train.run_folder``) gets the resolved config, the metadata, a metrics
+record every ``log_every`` iterations (``train/loss``, the mean since the last record)
+and every ``eval_every`` (``valid/loss`` on fixed un-augmented valid batches, encoder
+in eval mode), and a checkpoint every ``checkpoint_every`` and at the end.
+
+Early stopping (``train.early_stopping_patience``): after each evaluation, a new lowest
+``valid/loss`` is written to ``checkpoints/best.pt`` (the run's model from then on);
+``patience`` evaluations in a row without one end the training there. The count is in
+the checkpoint, so a resumed run stops where an uninterrupted one does.
+
+An algorithm that does not train (``Algorithm.trains`` False: ImageNet features) gets
+a run of zero iterations whose one checkpoint holds its initial weights; ImageNet
+weights that are not there stop it before anything is written.
 
 Calling ``pretrain`` again on the same folder resumes from its checkpoint, with the
 model, the optimiser and every random generator restored, so the result is the one an
@@ -32,10 +41,11 @@ import numpy as np
 import torch
 
 from xirl_core import __version__
+from xirl_core.algos import ALGORITHMS
 from xirl_core.algos.base import Algorithm
 from xirl_core.config.base import settings_diff
 from xirl_core.config.pretrain import PretrainConfig
-from xirl_core.data.dataset import list_embodiments, list_videos
+from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.manifest import manifest_path, read_manifest
 from xirl_core.data.samplers import make_frame_sampler
@@ -51,6 +61,7 @@ from xirl_core.train.factory import (
     build_encoder,
     build_optimizer,
     initialise_encoder,
+    missing_imagenet_checkpoint,
 )
 from xirl_core.train.validation import Validator
 from xirl_core.versioning import code_version
@@ -112,10 +123,29 @@ def _preflight(config: PretrainConfig) -> None:
     """The checks a bad input fails, before anything is written to the run folder."""
     resolve_device(config.train.device)
     embodiments = training_embodiments(config)
-    if not list_videos(config.data.root, "train", embodiments):
-        raise DatasetError(f"no training videos of {embodiments} in {config.data.root}")
+    root = config.data.root
+    if not list_videos(root, "train", embodiments):
+        raise DatasetError(f"no training videos of {embodiments} in {root}")
     if config.model.init == "imagenet" and config.model.weights is not None:
         find_imagenet_checkpoint(config.model.weights)
+    algorithm = ALGORITHMS[config.algo]
+    if (
+        not algorithm.trains
+        and config.model.init == "imagenet"
+        and find_imagenet_checkpoint(config.model.weights) is None
+    ):
+        raise RunError(
+            f"algorithm {config.algo} uses ImageNet weights as they are: "
+            f"{missing_imagenet_checkpoint()} (nothing is downloaded)"
+        )
+    if config.train.early_stopping_patience is not None and config.train.max_iters > 0:
+        valid = list_videos(root, "valid", embodiments) if "valid" in list_splits(root) else []
+        if len(valid) < 2:
+            raise DatasetError(
+                f"early stopping needs valid/loss: at least 2 valid videos of {embodiments} "
+                f"in {root / 'valid'} (found {len(valid)}); or set "
+                "train.early_stopping_patience: null"
+            )
 
 
 def _claim_folder(run: Path, config: PretrainConfig) -> None:
@@ -158,9 +188,13 @@ class _Trainer:
         with torch.random.fork_rng(devices=[]):  # the caller's global RNG stays untouched
             torch.manual_seed(config.train.seed)
             self.encoder = build_encoder(config.model)
+            self.algo.setup(self.encoder.feature_dim)  # after the encoder: its init unchanged
         self.encoder.to(self.device)
+        self.algo.modules.to(self.device)
         self.forward = FastEncoder(self.encoder, self.precision, config.train.channels_last)
-        self.optimizer = build_optimizer(self.encoder.parameters(), config.optim)
+        params = [*self.encoder.parameters(), *self.algo.modules.parameters()]
+        self.optimizer = build_optimizer(params, config.optim)
+        self.stopping = _EarlyStopping(config.train.early_stopping_patience)
         self.source: BatchSource | None = None
         self.validator: Validator | None = None
         self.iteration = 0
@@ -208,17 +242,28 @@ class _Trainer:
                 data.frames_per_video,
                 build_augment(cfg.augment),
                 cfg.train.seed,
+                second_view=self.algo.second_view,
+                augment_per_frame=self.algo.augment_per_frame,
             )
             if state is not None and "batches" in state["rng"]:
                 self.source.load_state_dict(state["rng"]["batches"])
-        self.validator = Validator(cfg, self.embodiments, self.sampler, self.device)
+        self.validator = Validator(
+            cfg, self.embodiments, self.sampler, self.device, self.algo.second_view
+        )
         self._write_metadata("running")
         if self.iteration == 0 and self.validator.active:
-            self._log({"iter": 0, **self._evaluate()})
-        if self.source is not None:
+            self._log_evaluation()
+        if self.source is not None and not self.stopping.stopped:
             self._loop(self.source)
         if self.iteration > start or state is None:  # an unchanged checkpoint keeps its bytes
             self._save()
+        if self.stopping.stopped:
+            self.on_note(
+                f"stopped early at iteration {self.iteration}: no lower valid/loss in "
+                f"{self.stopping.patience} evaluations; the run's model is "
+                f"{rf.CHECKPOINT_DIR}/{rf.BEST_CHECKPOINT} (iteration {self.stopping.best_iter}, "
+                f"valid/loss {self.stopping.best_loss:.4g})"
+            )
         self._write_metadata("finished")
         if self.board is not None:
             self.board.close()
@@ -230,8 +275,8 @@ class _Trainer:
         data_time = 0.0
         tick = time.perf_counter()
         window_start = self.elapsed
-        self.encoder.train()
-        while self.iteration < train.max_iters:
+        self._train_mode()
+        while self.iteration < train.max_iters and not self.stopping.stopped:
             batch = source.next(self.device)
             fetched = time.perf_counter()
             data_time += fetched - tick
@@ -266,20 +311,41 @@ class _Trainer:
                 losses, frames, data_time = [], [], 0.0
                 window_start = self.elapsed
             if self.validator.active and (self.iteration % train.eval_every == 0 or last):
-                self._log({"iter": self.iteration, **self._evaluate()})
-                self.encoder.train()
-            if self.iteration % train.checkpoint_every == 0 and not last:
+                self._log_evaluation()
+                self._train_mode()
+            if self.iteration % train.checkpoint_every == 0 and not (last or self.stopping.stopped):
                 self._save()
             tick = time.perf_counter()  # logging, evaluation and saving are not timed
+
+    def _train_mode(self) -> None:
+        self.encoder.train()
+        self.algo.modules.train()
 
     def _evaluate(self) -> dict[str, float]:
         """Validation figures; seeded on their own, so they draw nothing from training's
         generators (an evaluation never changes what training does next)."""
         assert self.validator is not None
         eval_algo = build_algorithm(self.config)
+        eval_algo.modules = self.algo.modules  # the same trained modules, its own draws
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(self.config.train.seed)
             return self.validator.evaluate(eval_algo, self.forward)
+
+    def _log_evaluation(self) -> None:
+        """Evaluate, log, and let early stopping see the valid/loss (a new best is saved)."""
+        figures = self._evaluate()
+        self._log({"iter": self.iteration, **figures})
+        if self.stopping.enabled and self.stopping.update(
+            figures.get("valid/loss"), self.iteration
+        ):
+            rf.save_best(
+                self.run_dir,
+                {
+                    "model": self.encoder.state_dict(),
+                    "iteration": self.iteration,
+                    "valid_loss": self.stopping.best_loss,
+                },
+            )
 
     def _log(self, record: dict[str, Any]) -> None:
         rf.append_metrics(self.run_dir, record)
@@ -294,24 +360,29 @@ class _Trainer:
         rng: dict[str, Any] = {"loss": self.loss_gen.get_state()}
         if self.source is not None:
             rng["batches"] = self.source.state_dict()
-        rf.save_checkpoint(
-            self.run_dir,
-            {
-                "model": self.encoder.state_dict(),
-                "optimizer": self.optimizer.state_dict(),
-                "iteration": self.iteration,
-                "elapsed_s": self.elapsed,
-                "rng": rng,
-            },
-            keep=self.config.train.keep_checkpoints,
-        )
+        state: dict[str, Any] = {
+            "model": self.encoder.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "iteration": self.iteration,
+            "elapsed_s": self.elapsed,
+            "rng": rng,
+        }
+        if len(self.algo.modules):  # only then: other runs' checkpoints keep their layout
+            state["algo_modules"] = self.algo.modules.state_dict()
+        if self.stopping.enabled:
+            state["early_stopping"] = self.stopping.state_dict()
+        rf.save_checkpoint(self.run_dir, state, keep=self.config.train.keep_checkpoints)
 
     def _restore(self, state: dict[str, Any]) -> None:
         try:
             self.encoder.load_state_dict(state["model"])
+            if len(self.algo.modules):
+                self.algo.modules.load_state_dict(state["algo_modules"])
             self.optimizer.load_state_dict(state["optimizer"])
             self.iteration = int(state["iteration"])
             self.elapsed = float(state["elapsed_s"])
+            if self.stopping.enabled:
+                self.stopping.load_state_dict(state["early_stopping"])
         except (KeyError, RuntimeError, ValueError) as exc:
             raise RunError(f"checkpoint of {self.run_dir} does not fit its config: {exc}") from exc
         rng = state.get("rng", {})
@@ -343,6 +414,8 @@ class _Trainer:
                 "init_weights": self.init_weights,
                 "precision": self.precision,
                 "iterations": self.iteration,
+                "model_checkpoint": _relative(rf.model_checkpoint(self.run_dir), self.run_dir),
+                "stopped_early": self.stopping.stopped,
                 "device": str(self.device),
                 "num_threads": torch.get_num_threads(),
                 "wall_clock_s": round(self.elapsed, 3),
@@ -357,6 +430,50 @@ class _Trainer:
                 },
             },
         )
+
+
+class _EarlyStopping:
+    """The lowest valid/loss so far, where it was, and the evaluations since it."""
+
+    def __init__(self, patience: int | None) -> None:
+        self.patience = patience
+        self.best_loss = math.inf
+        self.best_iter = -1
+        self.evals_since_best = 0
+
+    @property
+    def enabled(self) -> bool:
+        return self.patience is not None
+
+    @property
+    def stopped(self) -> bool:
+        return self.patience is not None and self.evals_since_best >= self.patience
+
+    def update(self, loss: float | None, iteration: int) -> bool:
+        """Count one evaluation; True when ``loss`` is a new best (strictly lower)."""
+        if loss is None:
+            return False
+        if loss < self.best_loss:
+            self.best_loss, self.best_iter, self.evals_since_best = loss, iteration, 0
+            return True
+        self.evals_since_best += 1
+        return False
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "best_loss": self.best_loss,
+            "best_iter": self.best_iter,
+            "evals_since_best": self.evals_since_best,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.best_loss = float(state["best_loss"])
+        self.best_iter = int(state["best_iter"])
+        self.evals_since_best = int(state["evals_since_best"])
+
+
+def _relative(path: Path | None, root: Path) -> str | None:
+    return None if path is None else path.relative_to(root).as_posix()
 
 
 def _manifest_hash(root: Path) -> str | None:

@@ -6,6 +6,8 @@
     {run}/checkpoints/iter_{n:07d}.pt  model, optimiser, iteration, RNG states (torch, no
                                pickle of objects: loaded with weights_only=True); the
                                newest ``keep_checkpoints`` are kept, the last is "latest"
+    {run}/checkpoints/best.pt  with early stopping only: the encoder of the lowest
+                               valid/loss so far (and its iteration); then the run's model
     {run}/tensorboard/         event files, when tensorboard is installed
     {run}/goal.npy, reward.json  written by embed_goal (xirl_core.reward)
 
@@ -35,6 +37,7 @@ METRICS_FILE = "metrics.jsonl"
 CHECKPOINT_DIR = "checkpoints"
 TENSORBOARD_DIR = "tensorboard"
 CHECKPOINT_PATTERN = re.compile(r"iter_(\d+)\.pt")
+BEST_CHECKPOINT = "best.pt"
 
 
 def list_checkpoints(run_dir: Path) -> list[Path]:
@@ -50,6 +53,18 @@ def latest_checkpoint(run_dir: Path) -> Path | None:
     """The newest checkpoint: the one a resume continues from and the reward uses."""
     found = list_checkpoints(run_dir)
     return found[-1] if found else None
+
+
+def best_checkpoint(run_dir: Path) -> Path | None:
+    """The early-stopping run's best weights, if it has any."""
+    path = Path(run_dir) / CHECKPOINT_DIR / BEST_CHECKPOINT
+    return path if path.is_file() else None
+
+
+def model_checkpoint(run_dir: Path) -> Path | None:
+    """The checkpoint that is the run's model (goal, reward, evaluation): the best one of
+    an early-stopping run, else the latest. Resuming always starts from the latest."""
+    return best_checkpoint(run_dir) or latest_checkpoint(run_dir)
 
 
 def load_config(run_dir: Path) -> PretrainConfig:
@@ -73,6 +88,20 @@ def write_metadata(run_dir: Path, metadata: dict[str, Any]) -> None:
     atomic_write_json(Path(run_dir) / METADATA_FILE, metadata)
 
 
+def _torch_bytes(state: dict[str, Any]) -> bytes:
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    return buf.getvalue()
+
+
+def save_best(run_dir: Path, state: dict[str, Any]) -> Path:
+    """Write ``checkpoints/best.pt`` (``state``: "model", "iteration", "valid_loss")."""
+    path = Path(run_dir) / CHECKPOINT_DIR / BEST_CHECKPOINT
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(path, _torch_bytes(state))
+    return path
+
+
 def save_checkpoint(run_dir: Path, state: dict[str, Any], keep: int = 1) -> Path:
     """Write the checkpoint of ``state["iteration"]``, then drop all but the newest
     ``keep``. ``state`` holds tensors, numbers, strings, lists and dicts only.
@@ -80,11 +109,9 @@ def save_checkpoint(run_dir: Path, state: dict[str, Any], keep: int = 1) -> Path
     The new file is complete (renamed into place) before any old one goes, so a run
     killed at any moment has a checkpoint to resume from.
     """
-    buf = io.BytesIO()
-    torch.save(state, buf)
     path = Path(run_dir) / CHECKPOINT_DIR / f"iter_{int(state['iteration']):07d}.pt"
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(path, buf.getvalue())
+    atomic_write_bytes(path, _torch_bytes(state))
     for old in list_checkpoints(run_dir)[:-keep]:
         old.unlink(missing_ok=True)
     return path
@@ -93,7 +120,7 @@ def save_checkpoint(run_dir: Path, state: dict[str, Any], keep: int = 1) -> Path
 def load_checkpoint(
     run_dir: Path, device: str | torch.device = "cpu", path: Path | None = None
 ) -> dict[str, Any]:
-    """The state of checkpoint ``path`` (default: the latest)."""
+    """The state of checkpoint ``path`` (default: the latest, the one to resume from)."""
     path = latest_checkpoint(run_dir) if path is None else Path(path)
     if path is None:
         raise RunError(f"no checkpoint in {Path(run_dir) / CHECKPOINT_DIR} (run `xirl pretrain`)")
@@ -124,9 +151,11 @@ def append_metrics(run_dir: Path, record: dict[str, Any]) -> None:
 def load_embedder(
     run_dir: Path, device: str | torch.device = "cpu", checkpoint: Path | None = None
 ) -> Embedder:
-    """The run's encoder with the weights of ``checkpoint`` (default: the latest), in
-    eval mode, at its input size."""
+    """The run's encoder with the weights of ``checkpoint`` (default: the run's model,
+    ``model_checkpoint``), in eval mode, at its input size."""
     config = load_config(run_dir)
+    if checkpoint is None:
+        checkpoint = model_checkpoint(run_dir)
     state = load_checkpoint(run_dir, device="cpu", path=checkpoint)
     encoder = build_encoder(config.model)
     try:

@@ -11,7 +11,9 @@ Two figures per embodiment, the held-out one included (it is the one that matter
 
 The batches and the videos are fixed at the start (the first ``eval_videos`` of each
 embodiment, in dataset order), so figures are comparable from one evaluation to the
-next and across resumes. The encoder is in eval mode and nothing is augmented.
+next and across resumes. The encoder (and the algorithm's own modules) are in eval
+mode and nothing is augmented. An algorithm that does not train has no loss: only its
+tau figures are measured.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ class Validator:
         training: list[str],
         sampler: FrameSampler,
         device: torch.device,
+        second_view: bool = False,
     ) -> None:
         self.training = training
         self.device = device
@@ -79,6 +82,7 @@ class Validator:
                 train.eval_batches,
                 train.seed,
                 device,
+                second_view,
             )
 
         by_embodiment = {e: [i for i, v in enumerate(cache) if v.embodiment == e] for e in present}
@@ -94,13 +98,15 @@ class Validator:
 
     @torch.no_grad()
     def evaluate(self, algo: Algorithm, encoder: nn.Module) -> dict[str, float]:
-        """The figures, with ``encoder`` in eval mode (the caller restores its mode)."""
+        """The figures, with ``encoder`` and the algorithm's modules in eval mode (the
+        caller restores their modes)."""
         encoder.eval()
+        algo.modules.eval()
         out: dict[str, float] = {}
-        if self.mixed:
+        if self.mixed and algo.trains:
             out["valid/loss"] = _mean_loss(algo, encoder, self.mixed)
         for emb, batches in self.per_embodiment.items():
-            if batches:
+            if batches and algo.trains:
                 out[f"valid/loss/{emb}"] = _mean_loss(algo, encoder, batches)
         embs = {e: [self._embed(encoder, v) for v in vids] for e, vids in self.videos.items()}
         for emb, own in embs.items():

@@ -1,0 +1,41 @@
+"""ImageNet baseline: the pretrained ResNet-18's 512-d pooled features, never trained.
+
+Spec: Baselines ("frozen pretrained backbone, 512-d"). The run is written like any
+other (config, metadata, one checkpoint of the weights, validation figures at
+iteration 0) so embed-goal, eval-alignment, visualize and train-rl take it as they
+take a trained run. Random weights would not be this baseline, so a missing ImageNet
+checkpoint stops the run before anything is written (``xirl_core.train.pretrain``).
+"""
+
+from __future__ import annotations
+
+import torch
+
+from xirl_core.algos.base import Algorithm, VideoBatch
+from xirl_core.config.pretrain import LossConfig
+from xirl_core.errors import RunError
+
+
+class ImageNetLossConfig(LossConfig):
+    """No loss: the ImageNet baseline does not train."""
+
+
+# Both presets: the pretrained ResNet-18 without a head, zero iterations.
+_PRESET = {"train": {"max_iters": 0}}
+
+
+class ImageNet(Algorithm):
+    name = "imagenet"
+    frame_sampler = "uniform"  # unused: no training batches, and no valid/loss
+    loss_config = ImageNetLossConfig
+    trains = False
+    required_model = {"encoder": "resnet18", "init": "imagenet", "embedding_dim": None}
+    presets = {"paper": _PRESET, "cpu": _PRESET}
+
+    def __init__(self, generator: torch.Generator | None = None) -> None:
+        super().__init__(generator)
+
+    def _loss(
+        self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        raise RunError("the imagenet baseline does not train: it has no loss")

@@ -1,0 +1,52 @@
+"""SimCLR baseline: contrastive pretraining on the demo frames (the paper's appendix).
+
+Each sampled frame is augmented twice, independently and per frame (not per video:
+the two views of a frame must differ, and the frames of a video need not agree); the
+NT-Xent loss makes the two views of a frame each other's nearest embedding among all
+2 B T of the batch. The loss acts on the encoder's embedding, the one the reward uses
+(no extra projection head).
+"""
+
+from __future__ import annotations
+
+import torch
+from pydantic import Field
+
+from xirl_core.algos.base import Algorithm, VideoBatch
+from xirl_core.config.pretrain import LossConfig
+from xirl_core.losses.simclr import nt_xent_loss
+
+
+class SimCLRLossConfig(LossConfig):
+    """NT-Xent's temperature."""
+
+    temperature: float = Field(
+        0.1, gt=0.0, description="Softmax temperature of the cosine similarities."
+    )
+
+
+class SimCLR(Algorithm):
+    name = "simclr"
+    frame_sampler = "uniform"
+    loss_config = SimCLRLossConfig
+    second_view = True
+    augment_per_frame = True
+    # Our choice (the spec has no values): many frames per batch, few per video, since
+    # every other frame of the batch is a negative; 4000 iterations as TCC.
+    presets = {
+        "paper": {
+            "data": {"videos_per_batch": 16, "frames_per_video": 8},
+            "train": {"max_iters": 4000},
+        },
+        "cpu": {"data": {"videos_per_batch": 8, "frames_per_video": 8}},
+    }
+
+    def __init__(self, temperature: float = 0.1, generator: torch.Generator | None = None) -> None:
+        super().__init__(generator)
+        self.temperature = temperature
+
+    def _loss(
+        self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        first, second = embs.flatten(0, 1).chunk(2)  # rows B.. of embs: the second view
+        return nt_xent_loss(first, second, self.temperature)

@@ -1,0 +1,69 @@
+"""TCN baseline: single-view time-contrastive network (spec: Baselines, TCN)."""
+
+from __future__ import annotations
+
+import torch
+from pydantic import Field
+
+from xirl_core.algos.base import Algorithm, VideoBatch
+from xirl_core.config.pretrain import LossConfig
+from xirl_core.losses.tcn import tcn_loss
+
+
+class TCNLossConfig(LossConfig):
+    """Positives within ``pos_radius`` frames, negatives beyond ``neg_radius`` (spec)."""
+
+    pos_radius: int = Field(1, ge=1, description="Positives: frames at most this far (spec: 1).")
+    neg_radius: int = Field(
+        4, ge=1, description="Negatives: frames more than this far away (spec: 4)."
+    )
+    num_negatives: int = Field(
+        2, ge=1, le=64, description="Negatives drawn per anchor frame (spec: 2)."
+    )
+    # The reference's fixed value; the paper's text learns it (spec: "Preset paper").
+    temperature: float = Field(
+        0.1, gt=0.0, description="d = squared L2 distance / temperature (spec: 0.1)."
+    )
+    margin: float = Field(1.0, gt=0.0, description="Negatives: max(0, margin - d)^2 (spec: 1).")
+    normalize_embeddings: bool = Field(
+        True, description="Unit-normalise embeddings inside the loss (spec: yes)."
+    )
+
+
+class TCN(Algorithm):
+    """One contiguous window of T frames per video; ``tcn_loss`` within each video.
+
+    ``generator`` feeds the negatives' draws (the trainer checkpoints it)."""
+
+    name = "tcn"
+    frame_sampler = "window"
+    loss_config = TCNLossConfig
+    presets = {
+        "paper": {"data": {"frames_per_video": 40}, "train": {"max_iters": 4000}},
+        "cpu": {"data": {"frames_per_video": 40}},
+    }
+
+    def __init__(
+        self,
+        pos_radius: int = 1,
+        neg_radius: int = 4,
+        num_negatives: int = 2,
+        temperature: float = 0.1,
+        margin: float = 1.0,
+        normalize_embeddings: bool = True,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__(generator)
+        self.options = {
+            "pos_radius": pos_radius,
+            "neg_radius": neg_radius,
+            "num_negatives": num_negatives,
+            "temperature": temperature,
+            "margin": margin,
+            "normalize_embeddings": normalize_embeddings,
+        }
+
+    def _loss(
+        self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        return tcn_loss(embs, batch.frame_idxs, **self.options, generator=self.generator)
