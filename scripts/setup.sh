@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Creates .venv and installs xirl into it (editable, with the test tools).
+# Creates .venv and installs xirl into it (editable, with the test tools and the ray
+# extra, so that the tests of `xirl sweep --backend ray` run too).
 # Without a CUDA GPU it first installs the CPU build of torch 2.13.0, so that pip does
 # not pull the multi-GB CUDA build that a plain `pip install torch` resolves to.
 set -euo pipefail
@@ -19,4 +20,4 @@ if ! .venv/bin/python -c "import torch" >/dev/null 2>&1; then
   fi
 fi
 echo "[setup] installing xirl into .venv"
-"${PIP[@]}" -e ".[test]"
+"${PIP[@]}" -e ".[test,ray]"

@@ -11,6 +11,8 @@ from xirl_cli.commands import (
     embed_goal,
     eval_alignment,
     pretrain,
+    report,
+    sweep,
     train_rl,
     visualize,
 )
@@ -45,6 +47,8 @@ app.command("pretrain")(pretrain.pretrain)
 app.command("embed-goal")(embed_goal.embed_goal)
 app.command("eval-alignment")(eval_alignment.eval_alignment)
 app.command("train-rl")(train_rl.train_rl)
+app.command("sweep")(sweep.sweep)
+app.command("report")(report.report)
 app.add_typer(visualize.app, name="visualize")
 
 

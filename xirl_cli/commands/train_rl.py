@@ -29,11 +29,12 @@ from xirl_cli.runs import (
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import RLConfig, rl_preset_layer
+from xirl_core.run_names import rl_run_name
 
 
 def default_out(reward: str, embodiment: str, seed: int) -> Path:
     """``runs/rl/{reward}-{embodiment}-s{seed}``, e.g. runs/rl/tcc-gripper-s0."""
-    return Path("runs/rl") / f"{reward}-{embodiment}-s{seed}"
+    return Path("runs/rl") / rl_run_name(reward, embodiment, seed)
 
 
 class RLProgress:

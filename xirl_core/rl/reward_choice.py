@@ -29,9 +29,13 @@ def reward_layer(
     embodiment: str,
     pretrained: Path | None = None,
     env_reward_weight: float | None = None,
+    check_run: bool = True,
 ) -> dict[str, Any]:
     """The RLConfig settings (``reward``, ``reward_run``, ``env_reward_weight``) for a
-    ``--reward`` name; raises RewardError naming the command that fixes a missing piece."""
+    ``--reward`` name; raises RewardError naming the command that fixes a missing piece.
+
+    ``check_run=False`` skips the checks of the pretraining run: a sweep plans RL runs
+    whose reward run an earlier cell of the sweep has yet to make."""
     from xirl_core.algos import ALGORITHMS
 
     name = reward.strip().lower()
@@ -48,7 +52,8 @@ def reward_layer(
         raise RewardError(f"unknown reward {reward!r}; known: {known}")
     algo = ALGORITHMS[name].name
     run = Path(pretrained) if pretrained is not None else default_pretrained(algo, embodiment)
-    _check_run(run, algo, embodiment)
+    if check_run:
+        _check_run(run, algo, embodiment)
     weight = env_reward_weight or 0.0
     layer: dict[str, Any] = {"reward": "learned+env" if weight > 0 else "learned"}
     layer["reward_run"] = str(run)

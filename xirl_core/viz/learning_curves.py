@@ -3,13 +3,15 @@
 Runs given together are grouped by name with the seed suffix (``-s0``, ``-s1``...)
 removed, so the seeds of one setting become one line (their mean) with a band (their
 standard deviation), as the paper plots its curves; a group's line stops at the last
-evaluation every one of its seeds has reached.
+evaluation every one of its seeds has reached. ``plot_curve_panels`` draws curves
+grouped by the caller (``xirl report``: one panel per embodiment, one line per
+algorithm).
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,17 +49,52 @@ def eval_points(run: Path) -> list[tuple[int, float]]:
     return points
 
 
+def seed_curve(label: str, seeds: Sequence[Sequence[tuple[int, float]]]) -> Curve:
+    """One setting's curve from each seed's (step, success) points, cut at the last
+    evaluation every seed has reached."""
+    n = min(len(points) for points in seeds)
+    steps = np.array([s for s, _ in seeds[0][:n]])
+    success = np.array([[v for _, v in points[:n]] for points in seeds])
+    return Curve(label, steps, success)
+
+
 def group_curves(runs: Sequence[Path]) -> list[Curve]:
     groups: dict[str, list[list[tuple[int, float]]]] = {}
     for run in runs:
         groups.setdefault(SEED_SUFFIX.sub("", Path(run).name), []).append(eval_points(run))
-    curves = []
-    for label, seeds in groups.items():
-        n = min(len(points) for points in seeds)
-        steps = np.array([s for s, _ in seeds[0][:n]])
-        success = np.array([[v for _, v in points[:n]] for points in seeds])
-        curves.append(Curve(label, steps, success))
-    return curves
+    return [seed_curve(label, seeds) for label, seeds in groups.items()]
+
+
+def first_step_reaching(curve: Curve, threshold: float) -> int | None:
+    """The first evaluation step where the mean over seeds is at least ``threshold``."""
+    reached = np.flatnonzero(curve.success.mean(axis=0) >= threshold)
+    return int(curve.steps[reached[0]]) if len(reached) else None
+
+
+def draw_curves(
+    ax: plt.Axes, curves: Sequence[Curve], title: str, colours: Mapping[str, str] | None = None
+) -> None:
+    """Each curve's mean over seeds, with a band of their standard deviation;
+    ``colours`` (label -> colour) keeps a setting's colour from panel to panel."""
+    for curve in curves:
+        mean, std = curve.success.mean(axis=0), curve.success.std(axis=0)
+        seeds = len(curve.success)
+        colour = (colours or {}).get(curve.label)
+        (line,) = ax.plot(
+            curve.steps,
+            mean,
+            marker="o",
+            ms=3,
+            color=colour,
+            label=f"{curve.label} ({seeds} seed{'s' if seeds > 1 else ''})",
+        )
+        if seeds > 1:
+            ax.fill_between(curve.steps, mean - std, mean + std, alpha=0.2, color=line.get_color())
+    ax.set_xlabel("env steps")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
 
 
 def plot_learning_curves(runs: Sequence[Path], out: Path, title: str | None = None) -> Path:
@@ -68,26 +105,39 @@ def plot_learning_curves(runs: Sequence[Path], out: Path, title: str | None = No
     check_figure_path(out)
     curves = group_curves(runs)
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    for curve in curves:
-        mean, std = curve.success.mean(axis=0), curve.success.std(axis=0)
-        seeds = len(curve.success)
-        ax.plot(
-            curve.steps,
-            mean,
-            marker="o",
-            ms=3,
-            label=f"{curve.label} ({seeds} seed{'s' if seeds > 1 else ''})",
-        )
-        if seeds > 1:
-            ax.fill_between(curve.steps, mean - std, mean + std, alpha=0.2)
-    ax.set_xlabel("env steps")
+    draw_curves(ax, curves, title or "learning curves")
     ax.set_ylabel("eval success (fraction of debris in the goal)")
-    ax.set_ylim(-0.02, 1.02)
-    ax.set_title(title or "learning curves")
-    ax.grid(alpha=0.3)
-    ax.legend()
     fig.tight_layout()
     with staged(out) as (tmp,):
         save_figure(fig, tmp, out)
     plt.close(fig)
     return out
+
+
+def plot_curve_panels(
+    panels: Mapping[str, Sequence[Curve]], outs: Sequence[Path], title: str | None = None
+) -> list[Path]:
+    """One panel per entry of ``panels`` (title -> its curves), side by side, as the
+    paper draws one per embodiment; written to every file of ``outs`` (e.g. .png and
+    .pdf), all renamed into place together."""
+    outs = [Path(o) for o in outs]
+    if not panels:
+        raise RunError("no learning curve to draw")
+    for out in outs:
+        check_figure_path(out)
+    labels = list(dict.fromkeys(c.label for curves in panels.values() for c in curves))
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = {label: cycle[i % len(cycle)] for i, label in enumerate(labels)}
+    n = len(panels)
+    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 3.8), squeeze=False)
+    for ax, (name, curves) in zip(axes[0], panels.items(), strict=True):
+        draw_curves(ax, curves, name, colours)
+    axes[0][0].set_ylabel("eval success")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    with staged(*outs) as temps:
+        for tmp, out in zip(temps, outs, strict=True):
+            save_figure(fig, tmp, out)
+    plt.close(fig)
+    return outs

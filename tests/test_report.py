@@ -1,0 +1,123 @@
+"""``xirl report``: curves and tables of a sweep, checked on hand-made metrics files."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from xirl_cli.main import app
+from xirl_core.errors import RunError
+from xirl_core.sweep import build_plan, load_grid, write_plan, write_report
+
+GRID = {
+    "name": "hand-made",
+    "setting": "cross",
+    "data": "unused-dataset",  # nothing runs: the metrics are written by hand
+    "axes": {
+        "algorithms": ["tcc", "env"],
+        "embodiments": ["longstick", "gripper"],
+        "seeds": [0, 1, 2],
+        "presets": ["cpu"],
+    },
+    "stages": {"pretrain": {}, "embed-goal": {}, "eval-alignment": {}, "train-rl": {}},
+}
+# (algorithm, embodiment) -> success per seed at steps 5000, 10000, ...; None: no run yet
+SUCCESS = {
+    ("tcc", "longstick"): [[0.2, 0.6, 0.9], [0.4, 0.8, 1.0], [0.0, 0.4, 0.8]],
+    ("env", "longstick"): [[0.0, 0.1, 0.2]] * 3,
+    ("tcc", "gripper"): [[0.5, 0.5], [0.7, 0.9], None],
+    ("env", "gripper"): [[0.1, 0.3, 0.7], [0.3, 0.5], [0.2, 0.4, 0.9]],  # seed 1 still running
+}
+
+
+def write_metrics(folder: Path, successes: list[float]) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    lines = [{"step": 1000, "wall_time": 1.0, "train/critic_loss": 0.3}]
+    for i, value in enumerate(successes):
+        lines.append({"step": 5000 * (i + 1), "eval/success": value, "eval/return": value})
+    (folder / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+
+
+@pytest.fixture
+def sweep_dir(tmp_path):
+    grid_path = tmp_path / "grid.yaml"
+    grid_path.write_text(yaml.safe_dump(GRID))
+    plan = build_plan(load_grid(grid_path), tmp_path / "sweep")
+    write_plan(plan)
+    for cell in plan.of_stage("train-rl"):
+        values = SUCCESS[(cell.axes["algorithm"], cell.axes["embodiment"])][cell.axes["seed"]]
+        if values is not None:
+            write_metrics(plan.out / cell.path, values)
+    for cell in plan.of_stage("eval-alignment"):
+        if cell.axes["embodiment"] == "longstick":  # gripper: from the pretraining's metrics
+            report = {"embodiments": {"longstick": {"cross": {"kendall_tau": 0.75},
+                                                    "within": {"kendall_tau": 0.9}}}}  # fmt: skip
+            path = plan.out / cell.path
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(report))
+    for cell in plan.of_stage("pretrain"):
+        if cell.axes["embodiment"] == "gripper":
+            records = [{"iter": 0, "valid/tau_cross/gripper": 0.3},
+                       {"iter": 9, "train/loss": 0.1},
+                       {"iter": 10, "valid/tau_cross/gripper": 0.6}]  # fmt: skip
+            (plan.out / cell.path).mkdir(parents=True)
+            (plan.out / cell.path / "metrics.jsonl").write_text(
+                "".join(json.dumps(r) + "\n" for r in records)
+            )
+    return plan.out
+
+
+def rows_of(path: Path) -> dict[tuple[str, str], dict[str, str]]:
+    with open(path, newline="") as f:
+        return {(r["embodiment"], r["algorithm"]): r for r in csv.DictReader(f)}
+
+
+def test_report_tables_and_figures(sweep_dir, tmp_path):
+    out = tmp_path / "report"
+    result = CliRunner().invoke(app, ["report", str(sweep_dir), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    for name in ("curves.png", "curves.pdf", "results.md", "results.csv"):
+        assert (out / name).stat().st_size > 200 and f"wrote {out / name}" in result.stdout
+    rows = rows_of(out / "results.csv")
+    assert list(rows) == [("longstick", "tcc"), ("longstick", "env"), ("gripper", "tcc"),
+                          ("gripper", "env")]  # fmt: skip
+    tcc = rows[("longstick", "tcc")]
+    assert tcc["seeds"] == "3" and tcc["final_step"] == "15000"
+    assert float(tcc["final_success_mean"]) == pytest.approx(0.9, abs=1e-4)
+    assert float(tcc["final_success_std"]) == pytest.approx(0.0816, abs=1e-4)
+    assert tcc["steps_to_50"] == "10000" and tcc["steps_to_80"] == "15000"
+    assert float(tcc["kendall_tau"]) == 0.75  # the eval-alignment cell's cross tau
+    env = rows[("longstick", "env")]
+    assert env["steps_to_50"] == env["steps_to_80"] == "not reached"
+    assert env["kendall_tau"] == ""  # the env reward has no encoder
+    gripper = rows[("gripper", "tcc")]
+    assert (gripper["seeds"], gripper["seeds_planned"]) == ("2", "3")
+    assert float(gripper["final_success_mean"]) == pytest.approx(0.7)
+    assert gripper["steps_to_50"] == "5000" and gripper["steps_to_80"] == "not reached"
+    assert float(gripper["kendall_tau"]) == 0.6  # the pretraining's last valid record
+    # A seed with fewer evaluations cuts the line at the last step all seeds reached.
+    slow = rows[("gripper", "env")]
+    assert slow["final_step"] == "10000"
+    assert float(slow["final_success_mean"]) == pytest.approx(0.4)
+    assert slow["steps_to_50"] == "not reached"
+    markdown = (out / "results.md").read_text()
+    assert "| gripper | tcc | 2 of 3 | 0.700 ± 0.200 | 10,000 | 5,000 | not reached | 0.600 |" in (
+        markdown
+    )
+    assert "![learning curves](curves.png)" in markdown
+
+
+def test_report_refuses_a_sweep_without_results(sweep_dir, tmp_path):
+    for metrics in (sweep_dir / "rl").glob("*/metrics.jsonl"):
+        metrics.unlink()
+    with pytest.raises(RunError, match="has an evaluation yet"):
+        write_report(sweep_dir, tmp_path / "r")
+    result = CliRunner().invoke(app, ["report", str(tmp_path), "-o", str(tmp_path / "r")])
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert result.exit_code == 1 and len(errors) == 1 and "no sweep.json" in errors[0]
+    assert not (tmp_path / "r").exists()

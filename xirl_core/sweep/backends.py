@@ -1,0 +1,146 @@
+"""Where cells run: worker processes on this machine, or tasks on a Ray cluster.
+
+Both run the same function, ``execute_cell``, on the same plain-dict tasks, so a cell
+gives the same result on either. A backend only starts tasks and says which finished;
+the order (dependencies first) and what to skip is ``runner.run_sweep``'s business.
+
+- ``local``: a pool of ``jobs`` worker processes (spawned, not forked: pymunk, OpenCV
+  and torch hold native state a fork would copy mid-use); a worker runs one cell at a
+  time and is reused for the next.
+- ``ray``: one Ray task per cell with the stage's ``resources`` (CPUs, GPUs), on the
+  cluster at ``address`` or, without one, on the instance this process is attached to
+  or a local one it starts. The sweep folder must be on storage every node sees.
+  Ray is an optional extra: ``pip install 'xirl[ray]'``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Any, Protocol
+
+from xirl_core.errors import XirlError
+from xirl_core.sweep.cells import execute_cell
+from xirl_core.sweep.grid import Resources
+
+Result = dict[str, Any]
+
+
+class Backend(Protocol):
+    """Starts cells (``submit``) and hands back the results of finished ones (``wait``)."""
+
+    def capacity(self) -> int | None:
+        """Cells it runs at once (None: as many as the cluster's resources allow)."""
+
+    def submit(self, task: dict[str, Any], resources: Resources) -> Any:
+        """Start ``execute_cell(task)``; returns a handle for ``wait``."""
+
+    def wait(self, handles: list[Any]) -> list[tuple[Any, Result]]:
+        """Block until at least one of ``handles`` finished; (handle, result) of each."""
+
+    def close(self) -> None:
+        """Stop what this backend started."""
+
+
+def _failed(task_id: str, error: str) -> Result:
+    return {"id": task_id, "status": "failed", "seconds": None, "error": error}
+
+
+class LocalBackend:
+    def __init__(self, jobs: int = 1) -> None:
+        if jobs < 1:
+            raise XirlError(f"--jobs must be at least 1, got {jobs}")
+        self.jobs = jobs
+        self.pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"))
+        self.ids: dict[Future, str] = {}
+
+    def capacity(self) -> int | None:
+        return self.jobs
+
+    def submit(self, task: dict[str, Any], resources: Resources) -> Future:
+        future = self.pool.submit(execute_cell, task)
+        self.ids[future] = task["id"]
+        return future
+
+    def wait(self, handles: list[Future]) -> list[tuple[Future, Result]]:
+        finished, _ = wait(handles, return_when=FIRST_COMPLETED)
+        out = []
+        for future in finished:
+            try:
+                result = future.result()
+            except Exception as exc:  # noqa: BLE001 (a worker killed, e.g. out of memory)
+                result = _failed(self.ids[future], f"worker process failed: {exc}")
+            out.append((future, result))
+            del self.ids[future]
+        return out
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+class RayBackend:
+    def __init__(self, address: str | None = None, jobs: int | None = None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise XirlError(
+                "the ray backend needs Ray, an optional extra: pip install 'xirl[ray]'"
+            ) from None
+        self.ray = ray
+        self.jobs = jobs
+        self.started = False
+        if not ray.is_initialized():
+            try:
+                if address:
+                    ray.init(address=address)
+                else:  # attach to RAY_ADDRESS's cluster, else start one here
+                    ray.init(include_dashboard=False)
+            except (ConnectionError, RuntimeError, ValueError) as exc:
+                where = address or "a local Ray instance"
+                raise XirlError(f"cannot start or reach {where}: {exc}") from exc
+            self.started = True
+        self.remote = ray.remote(execute_cell)
+        self.ids: dict[Any, str] = {}
+
+    def capacity(self) -> int | None:
+        return self.jobs
+
+    def submit(self, task: dict[str, Any], resources: Resources) -> Any:
+        ref = self.remote.options(
+            num_cpus=resources.cpus, num_gpus=resources.gpus, max_retries=0
+        ).remote(task)
+        self.ids[ref] = task["id"]
+        return ref
+
+    def wait(self, handles: list[Any]) -> list[tuple[Any, Result]]:
+        ready, _ = self.ray.wait(handles, num_returns=1)
+        out = []
+        for ref in ready:
+            try:
+                result = self.ray.get(ref)
+            except Exception as exc:  # noqa: BLE001 (the task's worker died)
+                first = " ".join(str(exc).split())[:300]
+                result = _failed(self.ids[ref], f"ray task failed: {first}")
+            out.append((ref, result))
+            del self.ids[ref]
+        return out
+
+    def close(self) -> None:
+        if self.started:
+            self.ray.shutdown()
+
+
+BACKENDS: dict[str, Callable[..., Backend]] = {
+    "local": lambda jobs=None, address=None: LocalBackend(jobs or 1),
+    "ray": lambda jobs=None, address=None: RayBackend(address, jobs),
+}
+
+
+def make_backend(name: str, jobs: int | None = None, address: str | None = None) -> Backend:
+    """The backend ``name`` (local or ray); ``address`` is Ray's only."""
+    if name not in BACKENDS:
+        raise XirlError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}")
+    if address is not None and name != "ray":
+        raise XirlError("--ray-address is for --backend ray")
+    return BACKENDS[name](jobs=jobs, address=address)

@@ -1,0 +1,228 @@
+"""``xirl report``: a sweep's learning curves and results table, as the paper shows them.
+
+From the sweep's plan (``sweep.json``) and its RL runs' ``metrics.jsonl``
+(``eval/success`` against ``step``):
+
+- ``curves.png`` / ``curves.pdf``: one panel per embodiment (held out, in the cross
+  setting), one line per algorithm: the mean over seeds with a band of their standard
+  deviation, up to the last evaluation all its seeds have reached;
+- ``results.md`` / ``results.csv``: per embodiment and algorithm, the seeds with
+  results, the final success (mean and std over seeds at that last common
+  evaluation), the first step at which the mean success reaches 50% and 80% ("not
+  reached" otherwise), and the encoder's Kendall's tau: in the cross setting the
+  held-out body's videos against the other bodies' (``kendall_tau`` of ``cross`` in
+  the eval-alignment cell's JSON, else the pretraining's last
+  ``valid/tau_cross/{emb}``), in the same setting among the body's own videos
+  (``within``, else ``valid/tau/{emb}``).
+
+A line is an algorithm, with its preset and variant when the grid has several. Runs
+with no evaluation yet are left out (the table says how many seeds it averages), so a
+report of a sweep still running shows what exists so far. Every file is renamed into
+place complete.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from xirl_core.errors import RunError, XirlError
+from xirl_core.io import atomic_write_bytes, read_jsonl
+from xirl_core.sweep.plan import Cell, Plan, read_plan
+
+THRESHOLDS: tuple[float, ...] = (0.5, 0.8)
+NOT_REACHED = "not reached"
+FIGURES = ("curves.png", "curves.pdf")
+TABLES = ("results.md", "results.csv")
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the table: an algorithm (label) on one embodiment."""
+
+    embodiment: str
+    label: str
+    algorithm: str
+    seeds: int  # with at least one evaluation
+    planned: int
+    final_step: int | None
+    final_mean: float | None
+    final_std: float | None
+    steps_to: dict[float, int | None]
+    kendall_tau: float | None
+
+
+def sweep_results(sweep_dir: Path) -> tuple[Plan, list[Row], dict[str, list[Any]]]:
+    """The plan, the table's rows, and the curves per panel title."""
+    from xirl_core.viz.learning_curves import first_step_reaching, seed_curve
+
+    plan = read_plan(sweep_dir)
+    grid = plan.grid if isinstance(plan.grid, dict) else plan.grid.to_dict()
+    axes = grid.get("axes", {})
+    setting = grid.get("setting", "cross")
+    groups = _groups(plan, axes)
+    rows: list[Row] = []
+    panels: dict[str, list[Any]] = {}
+    for (emb, label), (algo, cells) in groups.items():
+        points = [p for p in (_eval_points(plan, c) for c in cells) if p]
+        curve = seed_curve(label, points) if points else None
+        final_mean = final_std = final_step = None
+        steps_to: dict[float, int | None] = dict.fromkeys(THRESHOLDS)
+        if curve is not None and len(curve.steps):
+            last = curve.success[:, -1]
+            final_step, final_mean, final_std = int(curve.steps[-1]), last.mean(), last.std()
+            steps_to = {t: first_step_reaching(curve, t) for t in THRESHOLDS}
+            title = f"held-out {emb}" if setting == "cross" else emb
+            panels.setdefault(title, []).append(curve)
+        rows.append(
+            Row(
+                emb, label, algo, len(points), len(cells), final_step,
+                None if final_mean is None else float(final_mean),
+                None if final_std is None else float(final_std),
+                steps_to, _tau(plan, cells, emb, setting),
+            )
+        )  # fmt: skip
+    return plan, rows, panels
+
+
+def write_report(sweep_dir: Path, out_dir: Path) -> list[Path]:
+    """Write the figures and tables of the sweep in ``sweep_dir`` into ``out_dir``."""
+    from xirl_core.viz.learning_curves import plot_curve_panels
+
+    plan, rows, panels = sweep_results(sweep_dir)
+    if not panels:
+        raise RunError(f"no RL run of the sweep in {sweep_dir} has an evaluation yet")
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise XirlError(f"cannot create {out_dir}: {exc}") from exc
+    grid = plan.grid if isinstance(plan.grid, dict) else plan.grid.to_dict()
+    name = grid.get("name") or Path(sweep_dir).name
+    written = plot_curve_panels(panels, [out_dir / f for f in FIGURES], title=name)
+    md, csv_path = (out_dir / t for t in TABLES)
+    atomic_write_bytes(md, markdown_table(rows, name, grid.get("setting", "cross")).encode())
+    atomic_write_bytes(csv_path, csv_table(rows).encode())
+    return [*written, md, csv_path]
+
+
+def markdown_table(rows: Sequence[Row], name: str, setting: str) -> str:
+    tau = "held-out body vs the others" if setting == "cross" else "within the body"
+    lines = [
+        f"# {name}: results",
+        "",
+        f"Final success: mean ± std over seeds at the last evaluation all seeds reached; "
+        f"steps to a level: first evaluation where the mean success reaches it. Kendall's "
+        f"tau of the encoder: {tau}.",
+        "",
+        "| embodiment | algorithm | seeds | final success | at step | "
+        + " | ".join(f"steps to {t:.0%}" for t in THRESHOLDS)
+        + " | Kendall's tau |",
+        "|---|---|---|---|---|" + "---|" * len(THRESHOLDS) + "---|",
+    ]
+    for r in rows:
+        seeds = f"{r.seeds}" if r.seeds == r.planned else f"{r.seeds} of {r.planned}"
+        final = "-" if r.final_mean is None else f"{r.final_mean:.3f} ± {r.final_std:.3f}"
+        step = "-" if r.final_step is None else f"{r.final_step:,}"
+        reach = [_reach_text(r, t, md=True) for t in THRESHOLDS]
+        tau_text = "-" if r.kendall_tau is None else f"{r.kendall_tau:.3f}"
+        cells = [r.embodiment, r.label, seeds, final, step, *reach, tau_text]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", f"![learning curves]({FIGURES[0]})", ""]
+    return "\n".join(lines)
+
+
+def csv_table(rows: Sequence[Row]) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(
+        ["embodiment", "algorithm", "label", "seeds", "seeds_planned", "final_step",
+         "final_success_mean", "final_success_std",
+         *(f"steps_to_{round(t * 100)}" for t in THRESHOLDS), "kendall_tau"]
+    )  # fmt: skip
+    for r in rows:
+        writer.writerow(
+            [r.embodiment, r.algorithm, r.label, r.seeds, r.planned, _num(r.final_step),
+             _num(r.final_mean), _num(r.final_std),
+             *(_reach_text(r, t, md=False) for t in THRESHOLDS), _num(r.kendall_tau)]
+        )  # fmt: skip
+    return buf.getvalue()
+
+
+# -- internals ---------------------------------------------------------------------------
+def _groups(plan: Plan, axes: dict[str, Any]) -> dict[tuple[str, str], tuple[str, list[Cell]]]:
+    """(embodiment, line label) -> (algorithm, its RL cells), in the grid's axis order."""
+    several_presets = len(axes.get("presets", [])) > 1
+    found: dict[tuple[str, str], tuple[str, list[Cell]]] = {}
+    for cell in plan.of_stage("train-rl"):
+        for where in (cell.axes, *cell.also):
+            label = where["algorithm"]
+            if several_presets:
+                label += f" ({where['preset']})"
+            if where.get("variant"):
+                label += f" [{where['variant']}]"
+            found.setdefault((where["embodiment"], label), (where["algorithm"], []))[1].append(cell)
+    order_e = {e: i for i, e in enumerate(axes.get("embodiments", []))}
+    order_a = {a: i for i, a in enumerate(axes.get("algorithms", []))}
+    return dict(
+        sorted(
+            found.items(),
+            key=lambda kv: (order_e.get(kv[0][0], 99), order_a.get(kv[1][0], 99), kv[0][1]),
+        )
+    )
+
+
+def _eval_points(plan: Plan, cell: Cell) -> list[tuple[int, float]]:
+    records = read_jsonl(plan.abs(cell.path) / "metrics.jsonl")
+    return [(int(r["step"]), float(r["eval/success"])) for r in records
+            if r.get("eval/success") is not None]  # fmt: skip
+
+
+def _tau(plan: Plan, cells: list[Cell], emb: str, setting: str) -> float | None:
+    """The encoder's tau behind these RL cells (they share one; None for env rewards)."""
+    values = [t for t in (_encoder_tau(plan, c, emb, setting) for c in cells) if t is not None]
+    return sum(values) / len(values) if values else None
+
+
+def _encoder_tau(plan: Plan, cell: Cell, emb: str, setting: str) -> float | None:
+    if not cell.deps:
+        return None
+    goal = plan.by_id.get(cell.deps[0])
+    if goal is None:
+        return None
+    part = "cross" if setting == "cross" else "within"
+    for evaluation in plan.of_stage("eval-alignment"):
+        if evaluation.deps == (goal.id,):
+            try:
+                report = json.loads(plan.abs(evaluation.path).read_text(encoding="utf-8"))
+                value = ((report["embodiments"][emb] or {}).get(part) or {}).get("kendall_tau")
+            except (OSError, ValueError, KeyError, TypeError):
+                continue
+            if value is not None:
+                return float(value)
+    encoder = plan.by_id.get(goal.deps[0]) if goal.deps else None
+    if encoder is None:
+        return None
+    key = f"valid/tau_cross/{emb}" if setting == "cross" else f"valid/tau/{emb}"
+    taus = [r[key] for r in read_jsonl(plan.abs(encoder.path) / "metrics.jsonl") if key in r]
+    return float(taus[-1]) if taus and taus[-1] is not None else None
+
+
+def _reach_text(row: Row, threshold: float, md: bool) -> str:
+    if row.final_step is None:
+        return "-" if md else ""
+    step = row.steps_to.get(threshold)
+    if step is None:
+        return NOT_REACHED
+    return f"{step:,}" if md else str(step)
+
+
+def _num(value: float | int | None) -> str:
+    if value is None:
+        return ""
+    return str(value) if isinstance(value, int) else f"{value:.4f}"

@@ -1,0 +1,147 @@
+"""``run_sweep``: run a plan's cells on a backend, dependencies first, each cell once.
+
+Cells already done (``Plan.status``) are skipped; the others start as soon as every
+cell they depend on is done, up to the backend's capacity. A failed cell does not stop
+the sweep: the cells depending on it, directly or not, are skipped and reported as
+such, and everything else runs. ``on_event`` hears of every cell that starts, finishes,
+fails or is skipped, in the driver process, so a CLI can draw it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from xirl_core.errors import XirlError
+from xirl_core.sweep.backends import Backend
+from xirl_core.sweep.plan import Cell, Plan, write_plan
+
+Outcome = Literal["done before", "done", "failed", "skipped"]
+LOCK_NAME = ".sweep.lock"
+
+
+@dataclass(frozen=True)
+class CellEvent:
+    """``start``, ``done``, ``failed`` (with ``error``) or ``skipped`` (with ``error``:
+    which dependency failed)."""
+
+    kind: Literal["start", "done", "failed", "skipped"]
+    cell: Cell
+    seconds: float | None = None
+    error: str | None = None
+    log: str | None = None  # absolute path of the cell's log
+
+
+@dataclass
+class SweepResult:
+    """What happened to every cell of the plan."""
+
+    plan: Plan
+    outcomes: dict[str, Outcome] = field(default_factory=dict)
+    errors: dict[str, str] = field(default_factory=dict)  # id -> one line
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return all(o in ("done", "done before") for o in self.outcomes.values())
+
+    def counts(self) -> dict[str, dict[str, int]]:
+        """stage -> outcome -> number of cells."""
+        out: dict[str, dict[str, int]] = {}
+        for cell in self.plan:
+            row = out.setdefault(cell.stage, {})
+            outcome = self.outcomes.get(cell.id, "skipped")
+            row[outcome] = row.get(outcome, 0) + 1
+        return out
+
+    def executed(self) -> list[Cell]:
+        """The cells this run started (done or failed)."""
+        return [c for c in self.plan if self.outcomes.get(c.id) in ("done", "failed")]
+
+
+def run_sweep(
+    plan: Plan, backend: Backend, on_event: Callable[[CellEvent], None] | None = None
+) -> SweepResult:
+    """Run every cell of ``plan`` that is not done; writes ``sweep.json`` first."""
+    try:
+        with _sweep_lock(plan.out):
+            return _run(plan, backend, on_event or (lambda _event: None))
+    finally:
+        backend.close()
+
+
+@contextlib.contextmanager
+def _sweep_lock(out: Path) -> Iterator[None]:
+    """One driver per sweep folder (two would run the same cells into the same folders);
+    the OS releases the lock if the driver dies."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows: no lock, one sweep at a time please
+        yield
+        return
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        handle = open(out / LOCK_NAME, "a")  # held for the whole sweep
+    except OSError as exc:
+        raise XirlError(f"cannot write to the sweep folder {out}: {exc.strerror or exc}") from exc
+    with handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise XirlError(f"another xirl sweep is running in {out}") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> SweepResult:
+    write_plan(plan)
+    result = SweepResult(plan)
+    for cell_id, status in plan.status().items():
+        if status == "done":
+            result.outcomes[cell_id] = "done before"
+    pending = [c for c in plan if c.id not in result.outcomes]
+    running: dict[Any, Cell] = {}
+    capacity = backend.capacity()
+    while pending or running:
+        for cell in list(pending):
+            failed_dep = next(
+                (d for d in cell.deps if result.outcomes.get(d) in ("failed", "skipped")),
+                None,
+            )
+            if failed_dep is not None:
+                pending.remove(cell)
+                result.outcomes[cell.id] = "skipped"
+                why = f"needs {plan.by_id[failed_dep].label}, which did not finish"
+                result.errors[cell.id] = why
+                emit(CellEvent("skipped", cell, error=why))
+                continue
+            ready = all(result.outcomes.get(d) in ("done", "done before") for d in cell.deps)
+            if ready and (capacity is None or len(running) < capacity):
+                pending.remove(cell)
+                resources = plan.grid.resources(cell.stage)  # type: ignore[union-attr]
+                running[backend.submit(plan.task(cell), resources)] = cell
+                emit(CellEvent("start", cell, log=str(plan.abs(cell.log))))
+        if not running:  # unreachable in dependency order; never wait on nothing
+            for cell in pending:
+                result.outcomes[cell.id] = "skipped"
+                result.errors[cell.id] = "its dependencies never finished"
+            break
+        for handle, outcome in backend.wait(list(running)):
+            cell = running.pop(handle)
+            seconds = outcome.get("seconds")
+            if seconds is not None:
+                result.seconds[cell.id] = seconds
+            log = str(plan.abs(cell.log))
+            if outcome["status"] == "done":
+                result.outcomes[cell.id] = "done"
+                emit(CellEvent("done", cell, seconds, log=log))
+            else:
+                result.outcomes[cell.id] = "failed"
+                result.errors[cell.id] = outcome.get("error") or "failed"
+                emit(CellEvent("failed", cell, seconds, result.errors[cell.id], log))
+    return result
