@@ -46,7 +46,9 @@ def describe_validation_error(exc: ValidationError, as_settings: bool = False) -
         msg = str(err["msg"]).removeprefix("Value error, ")
         loc = tuple(err.get("loc", ()))
         name = setting_name(loc) if as_settings else flag_name(loc)
-        if err["type"] == "missing":
+        if not loc:  # a check across fields: its message names them; the input is everything
+            parts.append(msg)
+        elif err["type"] == "missing":
             parts.append(f"{name} is required")
         else:
             parts.append(f"invalid {name} {err.get('input')!r}: {msg}")

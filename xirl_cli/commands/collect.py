@@ -97,7 +97,7 @@ def collect(
     embodiments: Annotated[str | None, field_option(C, "embodiments")] = None,
     num_demos: Annotated[int | None, field_option(C, "num_demos")] = None,
     valid_fraction: Annotated[float | None, field_option(C, "valid_fraction")] = None,
-    out: Annotated[Path | None, field_option(C, "out")] = None,
+    out: Annotated[Path | None, field_option(C, "out", "--out", "-o")] = None,
     seed: Annotated[int | None, field_option(C, "seed")] = None,
     image_size: Annotated[int | None, field_option(C, "image_size")] = None,
     view: Annotated[str | None, field_option(C, "view")] = None,

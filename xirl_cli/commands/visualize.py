@@ -50,7 +50,7 @@ def reward(
     videos: Annotated[
         list[Path],
         typer.Argument(
-            metavar="VIDEO...",
+            metavar="VIDEO",
             help="Video files (.mp4, .avi, .webm) or folders of numbered frames (0.png, ...).",
         ),
     ],
@@ -148,7 +148,7 @@ def embeddings(
 @app.command("curves")
 def curves(
     runs: Annotated[
-        list[Path], typer.Argument(metavar="RUN...", help="RL run folders (xirl train-rl).")
+        list[Path], typer.Argument(metavar="RUN", help="RL run folders (xirl train-rl).")
     ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Image file to write (.png, .pdf...).")],
     title: Annotated[str | None, typer.Option(help="Title of the plot.")] = None,
