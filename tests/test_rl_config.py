@@ -29,6 +29,8 @@ def test_paper_preset():
     assert config.sac.lr == 1e-4 and config.eval_episodes == 50
     assert config.steps == PAPER_STEPS["gripper"] == 500_000 and config.seed == 3
     assert rl_preset("cpu", "longstick").sac == SACConfig()
+    assert rl_preset("cpu", "longstick").steps == 75_000
+    assert rl_preset("cpu", "mediumstick").steps == 250_000
 
 
 @pytest.mark.parametrize(

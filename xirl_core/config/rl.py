@@ -255,16 +255,18 @@ CPU_OVERRIDES: dict[str, Any] = {"updates_per_step": 0.5, "seed_steps": 2000, "e
 
 def rl_preset_layer(name: str, embodiment: str) -> dict[str, Any]:
     """The settings preset ``name`` gives an RL run of ``embodiment``, as a config layer:
-    ``cpu`` (the cpu SAC and ``CPU_OVERRIDES``) or ``paper`` (the spec's SAC, its steps
-    for the embodiment, 50 evaluation episodes)."""
+    ``cpu`` (the cpu SAC and ``CPU_OVERRIDES``) or ``paper`` (the spec's SAC, 50
+    evaluation episodes); both take the spec's steps for the embodiment, the budget the
+    paper's curves are read at."""
     try:
         name = canonical_name("preset", name, list(SAC_PRESETS))
         emb = canonical_name("embodiment", embodiment, list(PAPER_STEPS))
     except ValueError as exc:
         raise XirlError(str(exc)) from None
     layer: dict[str, Any] = {"embodiment": emb, "preset": name, "sac": SAC_PRESETS[name].to_dict()}
+    layer["steps"] = PAPER_STEPS[emb]
     if name == "paper":
-        layer.update(steps=PAPER_STEPS[emb], eval_episodes=50)
+        layer["eval_episodes"] = 50
     else:
         layer.update(CPU_OVERRIDES)
     return layer
