@@ -77,7 +77,12 @@ def test_paper_preset_resnet_without_imagenet_weights_says_so(tiny_dataset, tmp_
     config = PretrainConfig.load_yaml(out / "config.yaml")
     assert config.preset == "paper" and config.model.encoder == "resnet18"
     assert config.loss.temperature == 1.0 and config.optim.lr == 1e-5
-    assert "random (no ImageNet checkpoint" in result.stderr
+    said = " ".join(result.stderr.split())  # rich wraps the line at the console's width
+    assert (
+        "encoder resnet18: random weights (no ImageNet checkpoint: put torchvision's "
+        "resnet18-*.pth in"
+    ) in said
+    assert "or pass --set model.weights=PATH)" in said and ") weights" not in said
     assert json.loads((out / "metadata.json").read_text())["init_weights"].startswith("random")
 
 
@@ -100,6 +105,9 @@ def test_resume_continues_and_an_existing_run_needs_it(tiny_dataset, tmp_path):
         (["--set", "loss.temp=1"], "unknown setting 'loss.temp'; keys at loss: loss_type"),
         (["--set", "temperature"], "--set expects key=value"),
         (["--holdout", "arm"], "invalid data.holdout 'arm': unknown embodiment 'arm'"),
+        (["--holdout", "shortstick", *TINY], "holdout 'shortstick' is in neither"),
+        (["--embodiments", "shortstick", *TINY], "embodiment 'shortstick' not found"),
+        ([*TINY, "--set", "data.videos_per_batch=9"], "a batch holds data.videos_per_batch=9"),
         (["--preset", "gpu"], "unknown preset 'gpu'; allowed: paper, cpu"),
         (["--data", "/no/such/dataset"], "dataset folder not found: /no/such/dataset"),
         (["--config", "/no/such.yaml"], "config file not found: /no/such.yaml"),
@@ -116,6 +124,7 @@ def test_bad_input_is_one_line_and_writes_nothing(tiny_dataset, tmp_path, args, 
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and message in errors[0]
     assert not out.exists()
+    assert "run:" not in result.stderr  # the run line comes once the inputs are checked
 
 
 def test_resume_of_an_empty_folder_is_refused(tmp_path):
@@ -189,3 +198,16 @@ def test_bad_algorithm_settings_are_one_line_naming_the_key(
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and message in errors[0]
     assert not out.exists()
+
+
+def test_the_progress_bar_names_the_cross_body_figure():
+    import io
+
+    from rich.console import Console
+
+    from xirl_cli.commands.pretrain import PretrainProgress
+
+    config = PretrainConfig.model_validate({"data": {"holdout": "gripper"}})
+    progress = PretrainProgress(config, Console(file=io.StringIO()))
+    record = {"iter": 3, "valid/loss": 0.25, "valid/tau_cross/gripper": 0.8123}
+    assert progress.describe_valid(record) == "valid 0.2500 cross-body tau gripper 0.812"

@@ -117,3 +117,18 @@ def test_a_run_of_another_algorithm_or_without_goal_is_refused(tiny_dataset, tmp
     bare = write_untrained_run(tiny_config(tiny_dataset), tmp_path / "bare")
     result = invoke("--embodiment", "longstick", "--reward", "tcc", "--pretrained", str(bare))
     assert result.exit_code == 1 and f"run `xirl embed-goal {bare}` first" in result.stderr
+
+
+def test_a_folder_that_is_not_a_run_is_named_so_and_not_suggested_as_out(tiny_dataset, tmp_path,
+                                                                         monkeypatch):  # fmt: skip
+    """--pretrained pointing at a dataset: never suggest writing a run into it."""
+    monkeypatch.chdir(tmp_path)
+    result = invoke("--embodiment", "longstick", "--reward", "tcc", "--pretrained",
+                    str(tiny_dataset))  # fmt: skip
+    assert result.exit_code == 1, result.output
+    (error,) = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert f"{tiny_dataset} is not a pretraining run (no config.yaml)" in error
+    assert "--out runs/pretrain/tcc-holdout-longstick" in error
+    assert f"--data {tiny_dataset}" in error  # it is a dataset: train on it
+    assert f"--out {tiny_dataset}" not in error
+    assert not (tmp_path / "runs").exists()

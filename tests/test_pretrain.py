@@ -11,12 +11,13 @@ import time
 import numpy as np
 import pytest
 import torch
+from conftest import make_dataset
 
 from xirl_core.algos import ALGORITHMS
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import make_frame_sampler
-from xirl_core.errors import DatasetError, RunError
+from xirl_core.errors import DatasetError, RunError, XirlError
 from xirl_core.train import pretrain, training_embodiments, write_untrained_run
 from xirl_core.train import run_folder as rf
 from xirl_core.train.batches import BatchSource, fixed_batches
@@ -382,3 +383,82 @@ def test_early_stopping_is_part_of_the_settings_and_needs_valid_videos(tiny_data
     with pytest.raises(DatasetError, match="early stopping needs valid/loss"):
         pretrain(tiny_config(data, early_stopping_patience=3), tmp_path / "other")
     assert not (tmp_path / "other").exists()
+
+
+def with_data(config: PretrainConfig, **data) -> PretrainConfig:
+    return PretrainConfig.model_validate(
+        config.model_copy(update={"data": config.data.model_copy(update=data)}).to_dict()
+    )
+
+
+def test_a_holdout_the_dataset_lacks_is_refused_before_anything_is_written(tiny_dataset, tmp_path):
+    config = with_data(tiny_config(tiny_dataset), holdout="shortstick")
+    with pytest.raises(
+        DatasetError,
+        match=r"holdout 'shortstick' is in neither .*train nor .*valid .*"
+        r"\(the dataset has: gripper, longstick\)",
+    ):
+        pretrain(config, tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+    unknown = with_data(tiny_config(tiny_dataset), embodiments=["shortstick"])
+    with pytest.raises(DatasetError, match=r"embodiment 'shortstick' not found .*gripper"):
+        pretrain(unknown, tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_holdout_with_valid_videos_only_is_the_cross_embodiment_setting(tmp_path):
+    """A body with no training demos at all is held out and still evaluated."""
+    from conftest import COLOURS, moving_square, write_video
+
+    root = make_dataset(tmp_path / "data", train=3, valid=2)
+    for i in range(2):
+        write_video(
+            root / "valid" / "shortstick" / str(i), moving_square(10, 24, COLOURS["shortstick"])
+        )
+    config = with_data(tiny_config(root, max_iters=1, eval_every=1), holdout="shortstick")
+    run = pretrain(config, tmp_path / "run")
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["embodiments"] == ["gripper", "longstick"] and meta["holdout"] == "shortstick"
+    assert "valid/tau_cross/shortstick" in rf.read_metrics(run)[-1]
+
+
+def test_fewer_training_videos_than_a_batch_is_refused_before_anything_is_written(
+    tiny_dataset, tmp_path
+):
+    """A batch draws videos_per_batch distinct videos from the training pool."""
+    config = with_data(tiny_config(tiny_dataset), holdout="gripper", videos_per_batch=5)
+    with pytest.raises(
+        DatasetError,
+        match=r"a batch holds data.videos_per_batch=5 distinct videos, but .*train has 4 "
+        r"of \['longstick'\]",
+    ):
+        pretrain(config, tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+    untrained = with_data(tiny_config(tiny_dataset, max_iters=0), videos_per_batch=9)
+    assert pretrain(untrained, tmp_path / "control").is_dir()  # no batch is ever drawn
+
+
+def test_start_up_input_errors_leave_no_folder(tiny_dataset, tmp_path, monkeypatch):
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(tiny_dataset / "train", data / "train")
+    (data / "dataset.json").write_text("{not json")
+    with pytest.raises(DatasetError, match="unreadable manifest"):
+        pretrain(tiny_config(data), tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+    weights = tmp_path / "resnet18-bad.pth"
+    torch.save({"conv1.weight": torch.zeros(1)}, weights)
+    bad = tiny_config(tiny_dataset).to_dict()
+    bad["model"] = {"encoder": "resnet18", "init": "imagenet", "weights": str(weights)}
+    with pytest.raises(XirlError, match="resnet18-bad.pth"):
+        pretrain(PretrainConfig.model_validate(bad), tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_resume_past_max_iters_leaves_the_config_as_it_was(tiny_dataset, tmp_path):
+    run = pretrain(tiny_config(tiny_dataset, max_iters=2, eval_videos=0), tmp_path / "run")
+    before = (run / "config.yaml").read_bytes()
+    with pytest.raises(RunError, match="is at iteration 2, past max_iters 1"):
+        pretrain(tiny_config(tiny_dataset, max_iters=1, eval_videos=0), run)
+    assert (run / "config.yaml").read_bytes() == before

@@ -57,7 +57,8 @@ class PretrainProgress:
         if "valid/loss" in record:
             parts.append(f"valid {record['valid/loss']:.4f}")
         if self.holdout and f"valid/tau_cross/{self.holdout}" in record:
-            parts.append(f"tau {self.holdout}x {record[f'valid/tau_cross/{self.holdout}']:.3f}")
+            tau = record[f"valid/tau_cross/{self.holdout}"]
+            parts.append(f"cross-body tau {self.holdout} {tau:.3f}")
         return " ".join(parts)
 
 
@@ -148,15 +149,17 @@ def pretrain(
         config = resolve_config(preset, config_file, flags, sets or [], resume_from)
         run_dir = out if out is not None else default_out(config)
         refuse_existing(run_dir, resume)
-        typer.echo(f"run: {run_dir}  (preset {config.preset or 'none'})", err=True)
         progress = PretrainProgress(config, console)
         from xirl_core.train import pretrain as run_pretrain  # torch loads only now
+
+        def started() -> None:  # once the inputs are checked: a refused run prints its error only
+            typer.echo(f"run: {run_dir}  (preset {config.preset or 'none'})", err=True)
 
         def note(text: str) -> None:
             console.print(text, markup=False, highlight=False)
 
         with interruptible("pretrain", run_dir, progress.bar):
-            run_pretrain(config, run_dir, on_log=progress, on_note=note)
+            run_pretrain(config, run_dir, on_log=progress, on_note=note, on_start=started)
     print_summary(run_dir, config)
 
 

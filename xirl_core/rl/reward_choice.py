@@ -68,12 +68,31 @@ def _check_run(run: Path, algo: str, embodiment: str) -> None:
 
     make = f"`xirl pretrain --holdout {embodiment} --algo {algo} --out {run}`"
     if not (run / rf.CONFIG_FILE).is_file():
-        raise RewardError(f"no pretraining run at {run}: make it with {make}")
+        if not run.exists():
+            raise RewardError(f"no pretraining run at {run}: make it with {make}")
+        raise RewardError(
+            f"{run} is not a pretraining run (no {rf.CONFIG_FILE}): make one with "
+            f"{_make_elsewhere(run, algo, embodiment)}"
+        )
     trained = rf.load_config(run).algo
     if trained != algo:
         raise RewardError(
             f"{run} was pretrained with --algo {trained}, not {algo}; use --reward {trained} "
-            f"or make a {algo} run with {make}"
+            f"or make a {algo} run with {_make_elsewhere(run, algo, embodiment)}"
         )
     if not (run / REWARD_FILE).is_file():
         raise RewardError(f"{run} has no goal embedding: run `xirl embed-goal {run}` first")
+
+
+def _make_elsewhere(taken: Path, algo: str, embodiment: str) -> str:
+    """The pretrain command for a folder that exists but is not the run wanted: it goes
+    to the default folder (``taken`` would be refused, or is someone's data), and a
+    dataset given as the run is most likely the one to train on."""
+    from xirl_core.data.dataset import list_splits
+
+    data = f" --data {taken}" if taken.is_dir() and "train" in list_splits(taken) else ""
+    default = default_pretrained(algo, embodiment)
+    return (
+        f"`xirl pretrain{data} --holdout {embodiment} --algo {algo} --out {default}`, "
+        f"which --reward {algo} then finds without --pretrained"
+    )

@@ -39,7 +39,7 @@ def missing_imagenet_checkpoint() -> str:
     """Where an absent ImageNet checkpoint belongs (nothing is ever downloaded)."""
     return (
         "no ImageNet checkpoint: put torchvision's resnet18-*.pth in "
-        f"{imagenet_search_dir()} or pass model.weights"
+        f"{imagenet_search_dir()} or pass --set model.weights=PATH"
     )
 
 
@@ -57,6 +57,14 @@ def initialise_encoder(encoder: nn.Module, model: ModelConfig) -> str:
         return f"random ({missing_imagenet_checkpoint()})"
     load_imagenet_weights(encoder, path)  # type: ignore[arg-type]
     return f"imagenet ({path})"
+
+
+def init_weights_note(encoder: str, init_weights: str) -> str:
+    """The line telling the user what ``encoder`` started from, "weights" after the kind
+    of ``initialise_encoder``'s text (kept as it is in metadata.json): "encoder
+    resnet18: random weights (no ImageNet checkpoint: ...)"."""
+    kind, _, detail = init_weights.partition(" ")
+    return f"encoder {encoder}: {kind} weights {detail}".rstrip()
 
 
 def build_algorithm(config: PretrainConfig, generator: torch.Generator | None = None) -> Algorithm:

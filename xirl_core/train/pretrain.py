@@ -60,6 +60,7 @@ from xirl_core.train.factory import (
     build_augment,
     build_encoder,
     build_optimizer,
+    init_weights_note,
     initialise_encoder,
     missing_imagenet_checkpoint,
 )
@@ -75,14 +76,19 @@ def pretrain(
     out_dir: Path,
     on_log: LogCallback | None = None,
     on_note: NoteCallback | None = None,
+    on_start: Callable[[], None] | None = None,
 ) -> Path:
     """Train (or resume) the run in ``out_dir``; returns ``out_dir``.
 
     ``on_log`` receives every metrics record as it is written; ``on_note`` one-line
-    facts worth telling the user (the weights it started from, a resume).
+    facts worth telling the user (the weights it started from, a resume); ``on_start``
+    is called once the inputs passed every check, before the folder is written (so a
+    caller announces a run only when it is really going to start).
     """
     run = Path(out_dir)
-    _preflight(config)
+    _preflight(config, run)
+    if on_start is not None:
+        on_start()
     _claim_folder(run, config)
     threads = config.train.num_threads or len(os.sched_getaffinity(0))
     previous_threads = torch.get_num_threads()
@@ -119,21 +125,36 @@ def training_embodiments(config: PretrainConfig) -> list[str]:
 
 
 # -- internals -------------------------------------------------------------------------
-def _preflight(config: PretrainConfig) -> None:
-    """The checks a bad input fails, before anything is written to the run folder."""
+def _preflight(config: PretrainConfig, run: Path) -> None:
+    """The checks a bad input fails, before anything is written to the run folder: an
+    input error leaves no folder behind (nor a changed config.yaml in a resumed one),
+    so the corrected command can use the same folder. Only decoding the frames, too
+    slow to do twice, comes after."""
     resolve_device(config.train.device)
+    _check_holdout(config)
     embodiments = training_embodiments(config)
     root = config.data.root
-    if not list_videos(root, "train", embodiments):
+    videos = list_videos(root, "train", embodiments)
+    if not videos:
         raise DatasetError(f"no training videos of {embodiments} in {root}")
-    if config.model.init == "imagenet" and config.model.weights is not None:
-        find_imagenet_checkpoint(config.model.weights)
+    batch = config.data.videos_per_batch
+    if config.train.max_iters > 0 and len(videos) < batch:
+        raise DatasetError(
+            f"a batch holds data.videos_per_batch={batch} distinct videos, but "
+            f"{root / 'train'} has {len(videos)} of {embodiments}; lower "
+            f"data.videos_per_batch (at least 2) or train on more videos"
+        )
+    read_manifest(root)  # a broken dataset.json would fail at the metadata, later
+    imagenet = (
+        find_imagenet_checkpoint(config.model.weights) if config.model.init == "imagenet" else None
+    )
+    if imagenet is not None and rf.latest_checkpoint(run) is None:
+        # Reads (and checks) the file the trainer will load (a resume loads none), so a bad
+        # one fails here; under its own RNG state, so the caller's is untouched.
+        with torch.random.fork_rng(devices=[]):
+            initialise_encoder(build_encoder(config.model), config.model)
     algorithm = ALGORITHMS[config.algo]
-    if (
-        not algorithm.trains
-        and config.model.init == "imagenet"
-        and find_imagenet_checkpoint(config.model.weights) is None
-    ):
+    if not algorithm.trains and config.model.init == "imagenet" and imagenet is None:
         raise RunError(
             f"algorithm {config.algo} uses ImageNet weights as they are: "
             f"{missing_imagenet_checkpoint()} (nothing is downloaded)"
@@ -146,10 +167,27 @@ def _preflight(config: PretrainConfig) -> None:
                 f"in {root / 'valid'} (found {len(valid)}); or set "
                 "train.early_stopping_patience: null"
             )
+    _check_folder(run, config)
 
 
-def _claim_folder(run: Path, config: PretrainConfig) -> None:
-    """Refuse a folder holding another run; write (or update) config.yaml."""
+def _check_holdout(config: PretrainConfig) -> None:
+    """A holdout the dataset does not have would silently train on every body. One with
+    valid videos only is fine: a body with no training demos is the point of holding
+    it out."""
+    data = config.data
+    if data.holdout is None:
+        return
+    root = Path(data.root)
+    present = sorted({e for s in list_splits(root) for e in list_embodiments(root, s)})
+    if data.holdout not in present:
+        raise DatasetError(
+            f"holdout {data.holdout!r} is in neither {root / 'train'} nor {root / 'valid'} "
+            f"(the dataset has: {', '.join(present) or 'no embodiment'}); hold out one of those"
+        )
+
+
+def _check_folder(run: Path, config: PretrainConfig) -> None:
+    """Refuse a folder holding another run, or a run already past ``max_iters``."""
     path = run / rf.CONFIG_FILE
     if path.is_file():
         old = PretrainConfig.load_yaml(path)
@@ -159,10 +197,22 @@ def _claim_folder(run: Path, config: PretrainConfig) -> None:
                 f"{run} holds a run with other settings ({'; '.join(diff)}); "
                 "use another folder, or the same settings to resume it"
             )
+        latest = rf.latest_checkpoint(run)
+        match = rf.CHECKPOINT_PATTERN.fullmatch(latest.name) if latest else None
+        done = int(match.group(1)) if match else 0  # the name is the checkpoint's iteration
+        if done > config.train.max_iters:
+            raise RunError(
+                f"{run} is at iteration {done}, past max_iters "
+                f"{config.train.max_iters}; raise max_iters or use another folder"
+            )
     elif run.is_dir() and any(run.iterdir()):
         raise RunError(f"{run} is not empty and holds no {rf.CONFIG_FILE}; use another folder")
+
+
+def _claim_folder(run: Path, config: PretrainConfig) -> None:
+    """Write (or update) config.yaml; ``_check_folder`` has refused what cannot be run."""
     run.mkdir(parents=True, exist_ok=True)
-    config.save_yaml(path)
+    config.save_yaml(run / rf.CONFIG_FILE)
 
 
 class _Trainer:
@@ -217,12 +267,7 @@ class _Trainer:
             self.on_note(f"resuming {self.run_dir} at iteration {self.iteration}")
         else:
             self.init_weights = initialise_encoder(self.encoder, cfg.model)
-            self.on_note(f"encoder {cfg.model.encoder}: {self.init_weights} weights")
-        if self.iteration > cfg.train.max_iters:
-            raise RunError(
-                f"{self.run_dir} is at iteration {self.iteration}, past max_iters "
-                f"{cfg.train.max_iters}; raise max_iters or use another folder"
-            )
+            self.on_note(init_weights_note(cfg.model.encoder, self.init_weights))
         rf.truncate_metrics(self.run_dir, self.iteration)
         data = cfg.data
         start = self.iteration
