@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch
 from pydantic import Field
 
@@ -43,25 +45,10 @@ class TCN(Algorithm):
         "cpu": {"data": {"frames_per_video": 40}},
     }
 
-    def __init__(
-        self,
-        pos_radius: int = 1,
-        neg_radius: int = 4,
-        num_negatives: int = 2,
-        temperature: float = 0.1,
-        margin: float = 1.0,
-        normalize_embeddings: bool = True,
-        generator: torch.Generator | None = None,
-    ) -> None:
+    def __init__(self, generator: torch.Generator | None = None, **options: Any) -> None:
+        """``options``: ``TCNLossConfig`` fields (its defaults for those left out)."""
         super().__init__(generator)
-        self.options = {
-            "pos_radius": pos_radius,
-            "neg_radius": neg_radius,
-            "num_negatives": num_negatives,
-            "temperature": temperature,
-            "margin": margin,
-            "normalize_embeddings": normalize_embeddings,
-        }
+        self.options = TCNLossConfig(**options).to_dict()
 
     def _loss(
         self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
