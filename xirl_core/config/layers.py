@@ -98,19 +98,20 @@ def apply_sets(model: type[BaseModel], data: Mapping[str, Any], sets: Iterable[s
     return out
 
 
-def read_yaml_layer(path: Path) -> dict[str, Any]:
-    """A YAML config file as a nested dict (partial files are fine: they are a layer)."""
+def read_yaml_layer(path: Path, what: str = "config") -> dict[str, Any]:
+    """A YAML file of settings as a nested dict (partial files are fine: they are a
+    layer); ``what`` names the file in its one-line errors (config, grid)."""
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise XirlError(f"config file not found: {path}") from None
+        raise XirlError(f"{what} file not found: {path}") from None
     except (OSError, yaml.YAMLError) as exc:
-        raise XirlError(f"cannot read config {path}: {' '.join(str(exc).split())}") from exc
+        raise XirlError(f"cannot read {what} {path}: {' '.join(str(exc).split())}") from exc
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise XirlError(f"config {path} must be a mapping of settings, got {type(data).__name__}")
+        raise XirlError(f"{what} {path} must be a mapping of settings, got {type(data).__name__}")
     return data
 
 

@@ -30,7 +30,6 @@ import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, get_args
 
-import yaml
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -42,6 +41,7 @@ from pydantic import (
 
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import EmbodimentName, Seed, Split
+from xirl_core.config.layers import read_yaml_layer
 from xirl_core.config.pretrain import PresetName
 from xirl_core.errors import XirlError
 
@@ -247,14 +247,7 @@ class Grid(XirlConfig):
 def load_grid(path: Path) -> Grid:
     """The grid of a YAML file; an XirlError of one line for any mistake in it."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise XirlError(f"grid file not found: {path}") from None
-    except (OSError, yaml.YAMLError) as exc:
-        raise XirlError(f"cannot read grid {path}: {' '.join(str(exc).split())}") from exc
-    if not isinstance(data, dict):
-        raise XirlError(f"grid {path} must be a mapping (axes:, stages:, ...)")
+    data = read_yaml_layer(path, "grid")
     try:
         grid = Grid.model_validate(data)
     except ValidationError as exc:

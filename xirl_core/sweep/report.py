@@ -178,9 +178,13 @@ def _groups(plan: Plan, axes: dict[str, Any]) -> dict[tuple[str, str], tuple[str
 
 
 def _eval_points(plan: Plan, cell: Cell) -> list[tuple[int, float]]:
-    records = read_jsonl(plan.abs(cell.path) / "metrics.jsonl")
-    return [(int(r["step"]), float(r["eval/success"])) for r in records
-            if r.get("eval/success") is not None]  # fmt: skip
+    """The RL cell's (step, eval/success) so far; none for a cell not evaluated yet."""
+    from xirl_core.viz.learning_curves import eval_points
+
+    try:
+        return eval_points(plan.abs(cell.path))
+    except RunError:
+        return []
 
 
 def _tau(plan: Plan, cells: list[Cell], emb: str, setting: str) -> float | None:
