@@ -152,7 +152,10 @@ def pretrain(
         progress = PretrainProgress(config, console)
         from xirl_core.train import pretrain as run_pretrain  # torch loads only now
 
-        def started() -> None:  # once the inputs are checked: a refused run prints its error only
+        # Once the cheap checks passed (a refused run prints its error only), before the
+        # frames are decoded: slow on a large dataset, so the user sees what is under way;
+        # a corrupt frame then ends it with its error line, the folder left unmade.
+        def started() -> None:
             typer.echo(f"run: {run_dir}  (preset {config.preset or 'none'})", err=True)
 
         def note(text: str) -> None:

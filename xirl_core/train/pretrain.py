@@ -23,6 +23,12 @@ model, the optimiser and every random generator restored, so the result is the o
 uninterrupted run gives; metrics logged after that checkpoint are dropped and redone.
 A folder holding a run with other settings is refused (``max_iters``, the device and
 the logging cadence may change; ``RESUMABLE_FIELDS``).
+
+Nothing is written before every input has been read: the cheap checks
+(``_preflight``), then the checkpoint or initial weights and the frames
+(``_Trainer.prepare``, decoding once), and only then the folder. A bad input of any
+kind, a corrupt frame included, leaves a new run's folder unmade and a resumed run's
+files as they were, so the corrected command runs in the same folder.
 """
 
 from __future__ import annotations
@@ -82,19 +88,24 @@ def pretrain(
 
     ``on_log`` receives every metrics record as it is written; ``on_note`` one-line
     facts worth telling the user (the weights it started from, a resume); ``on_start``
-    is called once the inputs passed every check, before the folder is written (so a
-    caller announces a run only when it is really going to start).
+    is called once the inputs passed every cheap check (so a caller announces a run
+    only when it is going to start), before the frames are decoded (which takes a
+    while on a large dataset: the announcement says what is under way) and before
+    the folder is written. A frame that does not decode raises ``DatasetError``
+    after ``on_start`` and still leaves the folder as it was.
     """
     run = Path(out_dir)
     _preflight(config, run)
     if on_start is not None:
         on_start()
-    _claim_folder(run, config)
     threads = config.train.num_threads or len(os.sched_getaffinity(0))
     previous_threads = torch.get_num_threads()
     torch.set_num_threads(threads)
     try:
-        _Trainer(config, run, on_log, on_note).run()
+        trainer = _Trainer(config, run, on_log, on_note)
+        trainer.prepare()
+        _claim_folder(run, config)
+        trainer.run()
     finally:
         torch.set_num_threads(previous_threads)
     return run
@@ -129,7 +140,8 @@ def _preflight(config: PretrainConfig, run: Path) -> None:
     """The checks a bad input fails, before anything is written to the run folder: an
     input error leaves no folder behind (nor a changed config.yaml in a resumed one),
     so the corrected command can use the same folder. Only decoding the frames, too
-    slow to do twice, comes after."""
+    slow to do twice, comes after (``_Trainer.prepare``, still before the folder is
+    written)."""
     resolve_device(config.train.device)
     _check_holdout(config)
     embodiments = training_embodiments(config)
@@ -216,6 +228,9 @@ def _claim_folder(run: Path, config: PretrainConfig) -> None:
 
 
 class _Trainer:
+    """One run: ``prepare`` reads every input and writes nothing, ``run`` writes the
+    folder (claimed in between) and trains."""
+
     def __init__(
         self,
         config: PretrainConfig,
@@ -248,9 +263,11 @@ class _Trainer:
         self.source: BatchSource | None = None
         self.validator: Validator | None = None
         self.iteration = 0
+        self.start = 0  # the iteration this call starts from (a resume's checkpoint)
+        self.resumed = False
         self.elapsed = 0.0
         self.init_weights = "random"
-        self.board = _board(run / rf.TENSORBOARD_DIR) if config.train.tensorboard else None
+        self.board: Any = None  # made by ``run``: its folder is part of the run folder
         try:  # a resumed run keeps the time it was first started and its initial weights
             previous = rf.load_metadata(run)
             self.started_at = previous["started_at"]
@@ -258,20 +275,21 @@ class _Trainer:
         except (RunError, KeyError):
             self.started_at = _now()
 
-    def run(self) -> None:
+    def prepare(self) -> None:
+        """Read the checkpoint (or the initial weights) and decode the frames, train
+        and valid, writing nothing: a corrupt frame fails here, before the folder is
+        claimed. Decoding is the slow part, done once, for ``run`` to train on."""
         cfg = self.config
         checkpoint = rf.latest_checkpoint(self.run_dir)
         state = rf.load_checkpoint(self.run_dir, self.device) if checkpoint else None
         if state is not None:
             self._restore(state)
-            self.on_note(f"resuming {self.run_dir} at iteration {self.iteration}")
+            self.resumed = True
         else:
             self.init_weights = initialise_encoder(self.encoder, cfg.model)
-            self.on_note(init_weights_note(cfg.model.encoder, self.init_weights))
-        rf.truncate_metrics(self.run_dir, self.iteration)
+        self.start = self.iteration
         data = cfg.data
-        start = self.iteration
-        if start < cfg.train.max_iters:
+        if self.start < cfg.train.max_iters:
             train = FrameCache.load(
                 data.root,
                 "train",
@@ -295,12 +313,24 @@ class _Trainer:
         self.validator = Validator(
             cfg, self.embodiments, self.sampler, self.device, self.algo.second_view
         )
+
+    def run(self) -> None:
+        """Train from where ``prepare`` left off, in the claimed folder."""
+        assert self.validator is not None, "prepare() comes first"
+        cfg = self.config
+        if self.resumed:
+            self.on_note(f"resuming {self.run_dir} at iteration {self.iteration}")
+        else:
+            self.on_note(init_weights_note(cfg.model.encoder, self.init_weights))
+        if cfg.train.tensorboard:
+            self.board = _board(self.run_dir / rf.TENSORBOARD_DIR)
+        rf.truncate_metrics(self.run_dir, self.iteration)
         self._write_metadata("running")
         if self.iteration == 0 and self.validator.active:
             self._log_evaluation()
         if self.source is not None and not self.stopping.stopped:
             self._loop(self.source)
-        if self.iteration > start or state is None:  # an unchanged checkpoint keeps its bytes
+        if self.iteration > self.start or not self.resumed:  # else its bytes stay as they are
             self._save()
         if self.stopping.stopped:
             self.on_note(
