@@ -18,6 +18,23 @@ from xirl_core.data import frames as codec
 
 COLOURS = {"longstick": (220, 40, 40), "gripper": (40, 200, 60), "shortstick": (40, 60, 220)}
 
+# The settings that make `xirl pretrain` fast enough for a test, whatever the preset.
+TINY_PRETRAIN = [
+    "data.frames_per_video=4",
+    "data.videos_per_batch=2",
+    "data.load_workers=1",
+    "train.eval_every=2",
+    "train.log_every=1",
+    "train.eval_batches=1",
+    "train.num_threads=1",
+]
+
+
+def tiny_pretrain_args(image_size: int, *extra: str) -> list[str]:
+    """``--set`` options of TINY_PRETRAIN, at ``image_size``, plus ``extra`` settings."""
+    settings = [f"data.image_size={image_size}", *TINY_PRETRAIN, *extra]
+    return [arg for setting in settings for arg in ("--set", setting)]
+
 
 def moving_square(num_frames: int, size: int, colour: tuple[int, int, int]) -> np.ndarray:
     frames = np.full((num_frames, size, size, 3), 30, dtype=np.uint8)

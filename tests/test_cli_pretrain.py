@@ -8,7 +8,7 @@ import json
 import pytest
 import torch
 import yaml
-from conftest import moving_square
+from conftest import moving_square, tiny_pretrain_args
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
@@ -16,18 +16,7 @@ from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data import frames as codec
 from xirl_core.train import run_folder as rf
 
-# A tiny, fast setting on top of whatever preset a test picks.
-TINY = [
-    "--set", "data.image_size=16",
-    "--set", "data.frames_per_video=4",
-    "--set", "data.videos_per_batch=2",
-    "--set", "data.load_workers=1",
-    "--set", "train.eval_every=2",
-    "--set", "train.log_every=1",
-    "--set", "train.eval_batches=1",
-    "--set", "train.num_threads=1",
-    "--max-iters", "2",
-]  # fmt: skip
+TINY = [*tiny_pretrain_args(16), "--max-iters", "2"]
 
 
 def run(*args: str):
@@ -104,7 +93,7 @@ def test_resume_continues_and_an_existing_run_needs_it(tiny_dataset, tmp_path):
         (["--set", "loss.temperature=-1"], "invalid loss.temperature -1: Input should be greater"),
         (["--set", "loss.temp=1"], "unknown setting 'loss.temp'; keys at loss: loss_type"),
         (["--set", "temperature"], "--set expects key=value"),
-        (["--holdout", "arm"], "invalid data.holdout 'arm': unknown embodiment 'arm'"),
+        (["--holdout", ".arm"], "invalid data.holdout '.arm': '.arm' cannot be a category"),
         (["--holdout", "shortstick", *TINY], "holdout 'shortstick' is in neither"),
         (["--embodiments", "shortstick", *TINY], "embodiment 'shortstick' not found"),
         ([*TINY, "--set", "data.videos_per_batch=9"], "a batch holds data.videos_per_batch=9"),

@@ -73,7 +73,7 @@ def test_config_yaml_round_trip_and_aliases(tmp_path):
         ({"preset": "gpu"}, "unknown preset 'gpu'; allowed: paper, cpu"),
         ({"loss": {"loss_type": "mse"}}, "unknown TCC loss type 'mse'"),
         ({"data": {"embodiments": "gripper", "holdout": "gripper"}}, "cannot be trained on"),
-        ({"data": {"holdout": "arm"}}, "unknown embodiment 'arm'"),
+        ({"data": {"holdout": "a/b"}}, "'a/b' cannot be a category folder's name"),
         ({"train": {"lr": 1}}, "Extra inputs are not permitted"),
     ],
 )

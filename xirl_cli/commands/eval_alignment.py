@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from xirl_cli.errors import fail, user_errors
-from xirl_core.config.fields import parse_embodiments
+from xirl_core.config.fields import parse_categories
 
 
 def eval_alignment(
@@ -44,7 +44,12 @@ def eval_alignment(
             fail(f"--split must be train or valid, got {split!r}")
         if max_videos < 2:
             fail(f"--max-videos must be at least 2, got {max_videos}")
-        chosen = parse_embodiments(embodiments) if embodiments else None
+        chosen = None
+        if embodiments:
+            try:  # any category folder of the dataset; evaluate_encoder says which it has
+                chosen = parse_categories(embodiments)
+            except ValueError as exc:
+                fail(f"invalid --embodiments {embodiments!r}: {exc}")
         from xirl_core.devices import resolve_device
         from xirl_core.evaluation.encoder_report import evaluate_encoder, write_report
 

@@ -36,8 +36,8 @@ from pydantic_core import InitErrorDetails, PydanticCustomError
 from xirl_core.config.augment import AugmentConfig
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import (
-    EmbodimentList,
-    EmbodimentName,
+    CategoryList,
+    CategoryName,
     ImageSize,
     Seed,
     canonical_name,
@@ -92,13 +92,16 @@ class PretrainDataConfig(XirlConfig):
     """Which videos to train on and how a batch is drawn from them."""
 
     root: Path = Field(Path("data/xmagical"), description="Dataset folder (train/, valid/).")
-    embodiments: EmbodimentList | None = Field(
-        None, description="Embodiments to train on (default: all in the dataset but holdout)."
-    )
-    holdout: EmbodimentName | None = Field(
+    # Category folders of the dataset: X-MAGICAL's bodies, or any of a user's own.
+    embodiments: CategoryList | None = Field(
         None,
-        description="Embodiment left out of training (the cross-embodiment setting); "
-        "recorded in the run.",
+        description="Embodiments (category folders of train/) to train on (default: all in "
+        "the dataset but holdout).",
+    )
+    holdout: CategoryName | None = Field(
+        None,
+        description="Embodiment (category folder) left out of training (the "
+        "cross-embodiment setting); recorded in the run.",
     )
     image_size: ImageSize = Field(64, description="Side of the square encoder input, pixels.")
     frames_per_video: int = Field(
