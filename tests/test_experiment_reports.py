@@ -80,3 +80,16 @@ def test_quality_report_reads_the_held_out_figures(tmp_path, finished):
         assert row == "| gripper | 0.900 / 0.300 | 0.850 / 0.250 | +0.600 | 3000 | 10.0 |"
     else:
         assert row == "| gripper | not run | not run | | | |"
+
+
+def test_reward_scenes_place_what_their_names_say():
+    scenes = load("reward_scenes")
+    expected = [int(name.split(" in")[0].split()[-1]) for name in scenes.SCENES]
+    assert expected == [0, 2, 2, 2, 2, 3, 3]
+    for body in scenes.EMBODIMENTS:
+        frames, scores = scenes.render_scenes(body, 32)
+        assert [round(3 * s) for s in scores] == expected, body
+        assert [f.shape for f in frames] == [(32, 32, 3)] * len(expected)
+        assert len({f.tobytes() for f in frames}) == len(expected)  # no two scenes alike
+    table = scenes.scene_table({"gripper": [-0.5] * 7}, {"gripper": [2 / 3] * 7})
+    assert table.splitlines()[2] == "| start: 0 in | -0.50 (2/3) |"
