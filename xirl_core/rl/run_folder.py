@@ -4,6 +4,8 @@
       metadata.json   versions, device, dimensions, progress, finished flag
       metrics.jsonl   train/... every log_every, eval/... every eval_every steps
       checkpoints/    latest.pt + buffer-<step>-<token>/ (see checkpoint.py)
+      .lock           while ``train_sac`` trains in it: one process at a time
+                      (``xirl_core.folder_lock``)
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import xirl_core
 from xirl_core.config.base import settings_diff
 from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig
 from xirl_core.errors import XirlError
+from xirl_core.folder_lock import has_entries
 from xirl_core.io import atomic_write_json
 
 CONFIG_FILE = "config.yaml"
@@ -31,9 +34,9 @@ METRICS_FILE = "metrics.jsonl"
 CHECKPOINT_DIR = "checkpoints"
 
 
-def prepare_run_dir(out_dir: Path, config: RLConfig) -> bool:
-    """Create the run folder, or check that it holds this run (same settings but for
-    ``RESUMABLE_FIELDS``); write config.yaml. True if the folder held the run already."""
+def check_run_dir(out_dir: Path, config: RLConfig) -> bool:
+    """Refuse a folder holding another run (settings other than ``RESUMABLE_FIELDS``) or
+    foreign files; writes nothing. True if the folder holds this run already."""
     out_dir = Path(out_dir)
     cfg_path = out_dir / CONFIG_FILE
     if cfg_path.exists():
@@ -44,13 +47,21 @@ def prepare_run_dir(out_dir: Path, config: RLConfig) -> bool:
                 f"{out_dir} holds a run with other settings ({', '.join(changed)}); only "
                 f"{', '.join(sorted(RESUMABLE_FIELDS))} may change on resume"
             )
-        config.save_yaml(cfg_path)
         return True
-    if out_dir.exists() and any(out_dir.iterdir()):
+    if has_entries(out_dir):
         raise XirlError(f"{out_dir} is not empty and holds no {CONFIG_FILE}: not an RL run folder")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    config.save_yaml(cfg_path)
     return False
+
+
+def prepare_run_dir(out_dir: Path, config: RLConfig) -> bool:
+    """``check_run_dir``, then create the folder and write config.yaml (under the folder's
+    lock: another process may have claimed the folder since an earlier check). True if
+    the folder held the run already."""
+    out_dir = Path(out_dir)
+    held = check_run_dir(out_dir, config)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    config.save_yaml(out_dir / CONFIG_FILE)
+    return held
 
 
 def write_metadata(out_dir: Path, facts: dict[str, Any]) -> None:

@@ -11,7 +11,9 @@ networks, optimisers, temperature, replay buffer, counters and RNG states come b
 metrics written after the checkpoint are dropped and replayed. The episodes in
 progress at the checkpoint are not saved (their physics is not), so the resumed envs
 start fresh episodes from seeds derived from the step count: a resumed run is a
-faithful continuation, not a bit-identical replay.
+faithful continuation, not a bit-identical replay. One process at a time trains in a
+folder: ``train_sac`` holds its lock (``xirl_core.folder_lock``) from writing
+config.yaml to the end, and a second one is refused before it writes anything.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import torch
 from xirl_core.config.rl import RLConfig, SACConfig
 from xirl_core.devices import resolve_device
 from xirl_core.errors import XirlError
+from xirl_core.folder_lock import folder_lock
 from xirl_core.models.precision import resolve_precision
 from xirl_core.rl.buffer import ReplayBuffer
 from xirl_core.rl.checkpoint import load_checkpoint, save_checkpoint
@@ -37,7 +40,13 @@ from xirl_core.rl.envs import EnvBatch, make_rl_env
 from xirl_core.rl.evaluate import evaluate, remove_stale_videos, video_name, write_eval_video
 from xirl_core.rl.metrics import MetricsLog
 from xirl_core.rl.rewards import LEARNED_KINDS, FrameReward, RewardSource, make_reward_source
-from xirl_core.rl.run_folder import CHECKPOINT_DIR, METRICS_FILE, prepare_run_dir, write_metadata
+from xirl_core.rl.run_folder import (
+    CHECKPOINT_DIR,
+    METRICS_FILE,
+    check_run_dir,
+    prepare_run_dir,
+    write_metadata,
+)
 from xirl_core.rl.sac import SAC
 from xirl_core.rl.seeding import derive_seed, learner_rng
 
@@ -308,19 +317,21 @@ def train_sac(
     again with the same ``steps`` writes nothing; with more steps it trains on.
     """
     out_dir = Path(out_dir)
-    # Both fail before any file is written.
+    # All three fail before any file is written: the folder is made only under its lock.
     reward = make_reward(config, reward_model, resolve_device(config.device))
-    prepare_run_dir(out_dir, config)
-    if config.torch_threads:
-        torch.set_num_threads(config.torch_threads)
-    run = _Run(config, out_dir, reward, on_log)
-    try:
-        resumed_from = run.progress.env_steps if run.restore() else None
-        if run.finished():
-            return out_dir
-        run.metadata(finished=False, resumed_from=resumed_from)
-        run.train()
-        run.metadata(finished=True, resumed_from=resumed_from)
-    finally:
-        run.close()
+    check_run_dir(out_dir, config)
+    with folder_lock(out_dir, "train-rl"):  # one process trains in a folder, to the end
+        prepare_run_dir(out_dir, config)
+        if config.torch_threads:
+            torch.set_num_threads(config.torch_threads)
+        run = _Run(config, out_dir, reward, on_log)
+        try:
+            resumed_from = run.progress.env_steps if run.restore() else None
+            if run.finished():
+                return out_dir
+            run.metadata(finished=False, resumed_from=resumed_from)
+            run.train()
+            run.metadata(finished=True, resumed_from=resumed_from)
+        finally:
+            run.close()
     return out_dir

@@ -9,17 +9,17 @@ fails or is skipped, in the driver process, so a CLI can draw it.
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
-from xirl_core.errors import XirlError
+from xirl_core.folder_lock import folder_lock
 from xirl_core.sweep.backends import Backend
 from xirl_core.sweep.plan import Cell, Plan, write_plan
 
 Outcome = Literal["done before", "done", "failed", "skipped"]
+# The driver's own lock file, not a run's ".lock" (a cell may run in the driver's process
+# on a folder of its own), and the name drivers have always locked.
 LOCK_NAME = ".sweep.lock"
 
 
@@ -67,35 +67,11 @@ def run_sweep(
 ) -> SweepResult:
     """Run every cell of ``plan`` that is not done; writes ``sweep.json`` first."""
     try:
-        with _sweep_lock(plan.out):
+        # One driver per sweep folder (two would run the same cells into the same folders).
+        with folder_lock(plan.out, "sweep", LOCK_NAME):
             return _run(plan, backend, on_event or (lambda _event: None))
     finally:
         backend.close()
-
-
-@contextlib.contextmanager
-def _sweep_lock(out: Path) -> Iterator[None]:
-    """One driver per sweep folder (two would run the same cells into the same folders);
-    the OS releases the lock if the driver dies."""
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - Windows: no lock, one sweep at a time please
-        yield
-        return
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        handle = open(out / LOCK_NAME, "a")  # held for the whole sweep
-    except OSError as exc:
-        raise XirlError(f"cannot write to the sweep folder {out}: {exc.strerror or exc}") from exc
-    with handle:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            raise XirlError(f"another xirl sweep is running in {out}") from None
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> SweepResult:

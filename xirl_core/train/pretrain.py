@@ -29,16 +29,22 @@ Nothing is written before every input has been read: the cheap checks
 (``_Trainer.prepare``, decoding once), and only then the folder. A bad input of any
 kind, a corrupt frame included, leaves a new run's folder unmade and a resumed run's
 files as they were, so the corrected command runs in the same folder.
+
+One process at a time trains in a folder: it is claimed under its lock
+(``xirl_core.folder_lock``), held to the end of training. A folder another process
+holds is refused among the cheap checks already (no decoding first), and again, with
+the folder checked anew, when it is claimed.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import os
 import platform
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -57,6 +63,7 @@ from xirl_core.data.manifest import manifest_path, read_manifest
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.devices import resolve_device
 from xirl_core.errors import DatasetError, RunError
+from xirl_core.folder_lock import check_unlocked, folder_lock, has_entries
 from xirl_core.models.precision import FastEncoder, resolve_precision
 from xirl_core.models.resnet import find_imagenet_checkpoint
 from xirl_core.train import run_folder as rf
@@ -104,8 +111,8 @@ def pretrain(
     try:
         trainer = _Trainer(config, run, on_log, on_note)
         trainer.prepare()
-        _claim_folder(run, config)
-        trainer.run()
+        with _claimed_folder(run, config, trainer.checkpoint):
+            trainer.run()
     finally:
         torch.set_num_threads(previous_threads)
     return run
@@ -179,6 +186,7 @@ def _preflight(config: PretrainConfig, run: Path) -> None:
                 f"in {root / 'valid'} (found {len(valid)}); or set "
                 "train.early_stopping_patience: null"
             )
+    check_unlocked(run, "pretrain")
     _check_folder(run, config)
 
 
@@ -217,14 +225,25 @@ def _check_folder(run: Path, config: PretrainConfig) -> None:
                 f"{run} is at iteration {done}, past max_iters "
                 f"{config.train.max_iters}; raise max_iters or use another folder"
             )
-    elif run.is_dir() and any(run.iterdir()):
+    elif has_entries(run):
         raise RunError(f"{run} is not empty and holds no {rf.CONFIG_FILE}; use another folder")
 
 
-def _claim_folder(run: Path, config: PretrainConfig) -> None:
-    """Write (or update) config.yaml; ``_check_folder`` has refused what cannot be run."""
-    run.mkdir(parents=True, exist_ok=True)
-    config.save_yaml(run / rf.CONFIG_FILE)
+@contextlib.contextmanager
+def _claimed_folder(run: Path, config: PretrainConfig, read: Path | None) -> Iterator[None]:
+    """Lock the folder (making it), write (or update) config.yaml, and hold the lock for
+    the block. ``_check_folder`` ran before the inputs were read, the checkpoint ``read``
+    among them; another process may have trained in the folder since, so both are
+    checked again under the lock, before anything is written."""
+    with folder_lock(run, "pretrain"):
+        _check_folder(run, config)
+        if rf.latest_checkpoint(run) != read:
+            raise RunError(
+                f"another process trained in {run} while this one read its inputs; "
+                "run the command again to resume from its new checkpoint"
+            )
+        config.save_yaml(run / rf.CONFIG_FILE)
+        yield
 
 
 class _Trainer:
@@ -267,6 +286,7 @@ class _Trainer:
         self.resumed = False
         self.elapsed = 0.0
         self.init_weights = "random"
+        self.checkpoint: Path | None = None  # the one ``prepare`` resumed from
         self.board: Any = None  # made by ``run``: its folder is part of the run folder
         try:  # a resumed run keeps the time it was first started and its initial weights
             previous = rf.load_metadata(run)
@@ -280,8 +300,12 @@ class _Trainer:
         and valid, writing nothing: a corrupt frame fails here, before the folder is
         claimed. Decoding is the slow part, done once, for ``run`` to train on."""
         cfg = self.config
-        checkpoint = rf.latest_checkpoint(self.run_dir)
-        state = rf.load_checkpoint(self.run_dir, self.device) if checkpoint else None
+        self.checkpoint = rf.latest_checkpoint(self.run_dir)
+        state = (
+            rf.load_checkpoint(self.run_dir, self.device, self.checkpoint)
+            if self.checkpoint
+            else None
+        )
         if state is not None:
             self._restore(state)
             self.resumed = True
