@@ -212,3 +212,15 @@ def test_a_checkpoint_written_while_the_inputs_were_read_stops_the_resume(
         pretrain(tiny_config(tiny_dataset, max_iters=4), out)
     after = snapshot(out)
     assert after.pop("checkpoints/iter_0000003.pt") and after == before
+
+
+def test_collect_into_a_held_dataset_folder_is_refused(tmp_path):
+    from xirl_core.data import collect as collect_mod
+
+    out = tmp_path / "data"
+    with folder_lock(out, "collect", name=collect_mod.LOCK_NAME):
+        args = ["collect", "--embodiments", "longstick", "--num-demos", "2", "--out", str(out)]
+        result = CliRunner().invoke(app, args)
+        assert result.exit_code == 1, result.output
+        assert errors_of(result) == [f"error: {held_message('collect', out, os.getpid())}"]
+        assert {p.name for p in out.iterdir()} == {collect_mod.LOCK_NAME}

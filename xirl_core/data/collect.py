@@ -15,10 +15,9 @@ Only ``random`` keeps unsolved episodes.
 
 from __future__ import annotations
 
-import contextlib
 import multiprocessing
 import shutil
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +38,7 @@ from xirl_core.data.rollout import make_collect_env, run_episode
 from xirl_core.data.seeding import attempt_seeds, split_of
 from xirl_core.data.store import FAILED_DIR, DemoInfo, DemoStore, FailedDemo
 from xirl_core.errors import CollectError
+from xirl_core.folder_lock import folder_lock
 from xmagical.experts import Policy, make_policy
 
 # The random baseline is a diagnostic: its episodes are the point, solved or not.
@@ -233,25 +233,6 @@ def _run_in_worker(embodiment: str, index: int) -> DemoEvent:
 
 
 # -- the folder ------------------------------------------------------------------------
-@contextlib.contextmanager
-def _folder_lock(root: Path) -> Iterator[None]:
-    """Exclusive lock on the dataset folder, released by the OS if the process dies."""
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - Windows: no lock, one run at a time please
-        yield
-        return
-    with open(root / LOCK_NAME, "a") as handle:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError as exc:
-            raise CollectError(f"another collect is writing to {root}") from exc
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-
-
 def _make_writable_folder(root: Path) -> None:
     if root.exists() and not root.is_dir():
         raise CollectError(f"output path {root} exists and is not a folder")
@@ -323,7 +304,7 @@ def collect_dataset(
     _check_policy(config)
     settings = config.generator_settings()
     _make_writable_folder(root)
-    with _folder_lock(root):
+    with folder_lock(root, "collect", name=LOCK_NAME):  # one collect per dataset folder
         _check_or_wipe(root, settings, config.overwrite)
         spec = GeneratorSpec.from_config(config)
         store = DemoStore(root, spec.fmt)
