@@ -66,24 +66,53 @@ def run_cell(args: argparse.Namespace, reward: str, seed: int) -> tuple[str, int
     return reward, seed, code
 
 
+def records(run: Path) -> list[dict]:
+    """The metrics records of a run folder (none if it has no metrics yet)."""
+    path = run / "metrics.jsonl"
+    if not path.is_file():
+        return []
+    out = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue  # a torn last line of a run still writing
+    return out
+
+
 def curves(root: Path, embodiment: str, reward: str) -> list[list[tuple[int, float]]]:
     """Per seed, (step, eval/success) of every evaluation so far."""
     out = []
     for run in sorted(root.glob(f"{reward}-{embodiment}-s*")):
-        path = run / "metrics.jsonl"
-        if not path.is_file():
-            continue
-        rows = []
-        for line in path.read_text(encoding="utf-8").splitlines():
-            try:
-                record = json.loads(line)
-            except json.JSONDecodeError:
-                continue  # a torn last line of a run still writing
-            if "eval/success" in record:
-                rows.append((record["step"], record["eval/success"]))
+        rows = [(r["step"], r["eval/success"]) for r in records(run) if "eval/success" in r]
         if rows:
             out.append(rows)
     return out
+
+
+def per_seed_table(root: Path, embodiment: str, columns: int = 25) -> str:
+    """Markdown: every run's eval success at evenly spaced steps, and its minutes."""
+    runs = [
+        (reward, run)
+        for reward in REWARDS
+        for run in sorted(root.glob(f"{reward}-{embodiment}-s*"))
+        if any("eval/success" in r for r in records(run))
+    ]
+    if not runs:
+        return ""
+    last = max(r["step"] for _, run in runs for r in records(run) if "eval/success" in r)
+    every = max(5000, -(-last // columns // 5000) * 5000)  # a multiple of the eval cadence
+    lines = [
+        f"| run | success every {every:,} steps | minutes |",
+        "|---|---|---|",
+    ]
+    for _, run in runs:
+        rows = records(run)
+        success = {r["step"]: r["eval/success"] for r in rows if "eval/success" in r}
+        shown = " ".join(f"{success[s]:.2f}" for s in sorted(success) if s % every == 0)
+        wall = max((r["wall_time"] for r in rows if "wall_time" in r), default=0.0)
+        lines.append(f"| {run.name} | {shown} | {wall / 60:.0f} |")
+    return "\n".join(lines)
 
 
 def report(args: argparse.Namespace) -> str:
@@ -123,7 +152,8 @@ def report(args: argparse.Namespace) -> str:
     figure = args.out / f"curves-{args.embodiment}.png"
     fig.savefig(figure, dpi=120)
     plt.close(fig)
-    return "\n".join(lines) + f"\n\n(figure: {figure})"
+    seeds = per_seed_table(args.out, args.embodiment)
+    return "\n".join(lines) + f"\n\n(figure: {figure})" + (f"\n\n{seeds}" if seeds else "")
 
 
 def main() -> None:

@@ -93,3 +93,17 @@ def test_reward_scenes_place_what_their_names_say():
         assert len({f.tobytes() for f in frames}) == len(expected)  # no two scenes alike
     table = scenes.scene_table({"gripper": [-0.5] * 7}, {"gripper": [2 / 3] * 7})
     assert table.splitlines()[2] == "| start: 0 in | -0.50 (2/3) |"
+
+
+def test_rl_per_seed_table_shows_each_run_at_even_steps_and_its_minutes(tmp_path):
+    rl = load("rl_cross_embodiment")
+    evals = [{"step": 5000 * (i + 1), "eval/success": i / 10, "wall_time": 60.0 * (i + 1)}
+             for i in range(4)]  # fmt: skip
+    write_lines(tmp_path / "env-longstick-s1" / "metrics.jsonl", evals)
+    table = rl.per_seed_table(tmp_path, "longstick", columns=2)
+    assert table.splitlines() == [
+        "| run | success every 10,000 steps | minutes |",
+        "|---|---|---|",
+        "| env-longstick-s1 | 0.10 0.30 | 4 |",
+    ]
+    assert rl.per_seed_table(tmp_path, "mediumstick") == ""
