@@ -1,8 +1,8 @@
 """Seconds per pretraining iteration and frames/s, split into data and compute.
 
 Usage: python benchmarks/pretrain_throughput.py [--presets paper,cpu] [--iters 5]
-       [--threads N] [--precision auto|fp32|bf16] [--channels-last on|off|both]
-       [--set key=value ...]
+       [--algo tcc|tcn|lifs|goal-classifier] [--threads N]
+       [--precision auto|fp32|bf16] [--channels-last on|off|both] [--set key=value ...]
 
 Each preset's config exactly as ``xirl pretrain --preset NAME`` resolves it, on
 synthetic videos long enough that every batch keeps T frames (a real dataset with
@@ -58,9 +58,10 @@ def measure(config: PretrainConfig, iters: int, warmup: int = 2) -> tuple[float,
     algo = build_algorithm(config)
     torch.manual_seed(0)
     encoder = build_encoder(config.model).train()
+    algo.setup(encoder)  # an algorithm's own modules (the LIFS decoder), trained alongside
     precision = resolve_precision(config.train.precision, device)
     forward = FastEncoder(encoder, precision, config.train.channels_last)
-    opt = build_optimizer(encoder.parameters(), config.optim)
+    opt = build_optimizer([*encoder.parameters(), *algo.modules.parameters()], config.optim)
     data = config.data
     source = BatchSource(
         synthetic_cache(data.image_size, 2 * data.frames_per_video),
@@ -98,6 +99,7 @@ def measure(config: PretrainConfig, iters: int, warmup: int = 2) -> tuple[float,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--presets", default="paper,cpu")
+    parser.add_argument("--algo", default="tcc", help="A pretraining algorithm (its presets).")
     parser.add_argument("--iters", type=int, default=5)
     parser.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
     parser.add_argument("--precision", default=None, choices=["auto", "fp32", "bf16", "both"])
@@ -121,7 +123,10 @@ def main() -> None:
                     if v is not None
                 }
                 config = resolve_layers(
-                    PretrainConfig, pretrain_preset(name), {"train": train}, sets=args.sets
+                    PretrainConfig,
+                    pretrain_preset(name, args.algo),
+                    {"train": train},
+                    sets=args.sets,
                 )
                 total, load, aug = measure(config, args.iters)
                 data = load + aug

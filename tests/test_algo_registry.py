@@ -95,7 +95,7 @@ def seeded_algo_and_encoder(config: PretrainConfig) -> tuple[Algorithm, torch.nn
     algo = build_algorithm(config, generator=torch.Generator().manual_seed(0))
     torch.manual_seed(0)
     encoder = build_encoder(config.model)
-    algo.setup(encoder.feature_dim)
+    algo.setup(encoder)
     return algo, encoder
 
 

@@ -15,19 +15,22 @@ it reads:
 | ``required_model`` | {} | model settings it needs (a 1-logit head, no head), validated |
 | ``trains`` | True | False: no iterations, the encoder as initialised is the model |
 | ``uses_features`` | False | ``_loss`` also gets the pooled backbone features (B, T, F) |
+| ``feature_maps`` | False | with ``uses_features``: the encoder's stage maps instead |
 | ``second_view`` | False | the batch carries a second, independent augmentation of its frames |
 | ``augment_per_frame`` | False | augmentation draws per frame instead of per video |
 | ``reward_kind`` | goal_distance | the ``xirl_core.reward`` kind ``embed-goal`` writes |
 
-An algorithm may own trainable modules (``self.modules``, filled by ``setup`` once the
-encoder exists): the trainer optimises their parameters with the encoder's and keeps
-their state in the checkpoint.
+``feature_maps`` may also be set per instance, by a setting (LIFS's ``loss.decoder``);
+the stage maps are a list of (B * T, C_i, H_i, W_i), the encoder's first stage first
+(``forward_with_feature_maps``). An algorithm may own trainable modules
+(``self.modules``, filled by ``setup`` once the encoder exists): the trainer optimises
+their parameters with the encoder's and keeps their state in the checkpoint.
 """
 
 from __future__ import annotations
 
 import abc
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -71,6 +74,7 @@ class Algorithm(abc.ABC):
     # model setting -> the value this algorithm needs (in every preset, and validated)
     required_model: ClassVar[dict[str, Any]] = {}
     uses_features: ClassVar[bool] = False
+    feature_maps: bool = False  # not a ClassVar: an instance's setting may choose it
     second_view: ClassVar[bool] = False
     augment_per_frame: ClassVar[bool] = False
     reward_kind: ClassVar[str] = "goal_distance"  # a key of xirl_core.reward.REWARD_KINDS
@@ -88,9 +92,9 @@ class Algorithm(abc.ABC):
         """The algorithm with its ``loss_config`` fields as plain keyword arguments."""
         return cls(**settings, generator=generator)
 
-    def setup(self, feature_dim: int) -> None:  # noqa: B027 (a hook; default: nothing)
-        """Build the algorithm's own modules for an encoder of ``feature_dim`` pooled
-        features (called once, seeded, after the encoder is built); default: none."""
+    def setup(self, encoder: nn.Module) -> None:  # noqa: B027 (a hook; default: nothing)
+        """Build the algorithm's own modules for ``encoder`` (its ``feature_dim``,
+        ``stage_channels``; called once, seeded, after it is built); default: none."""
 
     def compute_loss(self, encoder: nn.Module, batch: VideoBatch) -> dict[str, torch.Tensor]:
         """``{"loss": scalar}`` of ``batch``; the encoder's mode is left to the caller.
@@ -104,13 +108,20 @@ class Algorithm(abc.ABC):
         if not self.uses_features:
             embs = encoder(flat)
             return {"loss": self._loss(embs.view(-1, t, embs.shape[-1]), batch)}
+        if self.feature_maps:
+            embs, maps = encoder.forward_with_feature_maps(flat)
+            return {"loss": self._loss(embs.view(-1, t, embs.shape[-1]), batch, maps)}
         embs, features = encoder.forward_with_features(flat)
         features = features.view(-1, t, features.shape[-1])
         return {"loss": self._loss(embs.view(-1, t, embs.shape[-1]), batch, features)}
 
     @abc.abstractmethod
     def _loss(
-        self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
+        self,
+        embs: torch.Tensor,
+        batch: VideoBatch,
+        features: torch.Tensor | Sequence[torch.Tensor] | None = None,
     ) -> torch.Tensor:
         """The scalar loss of embeddings (B, T, D) of ``batch`` (and, for an algorithm
-        with ``uses_features``, its pooled backbone features (B, T, F))."""
+        with ``uses_features``, its pooled backbone features (B, T, F), or with
+        ``feature_maps`` the encoder's stage maps)."""

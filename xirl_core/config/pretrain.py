@@ -289,10 +289,14 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
 )
 
 
-# Settings added after run folders were first written, with the value that means "off":
-# left out of the fingerprint at that value, so those runs fingerprint as they always
-# did (and resume); any other value shows as a difference.
-ADDED_OFF_VALUES: dict[str, Any] = {"train.early_stopping_patience": None}
+# Settings added after run folders were first written, with the value that means "off"
+# (what those runs did, and what their config.yaml, lacking the key, loads as): left out
+# of the fingerprint at that value, so those runs fingerprint as they always did (and
+# resume); any other value shows as a difference.
+ADDED_OFF_VALUES: dict[str, Any] = {
+    "train.early_stopping_patience": None,
+    "loss.decoder": "pooled",  # LIFS (its presets choose the spec's unet)
+}
 
 
 class PretrainConfig(XirlConfig):

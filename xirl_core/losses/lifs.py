@@ -8,7 +8,8 @@ across videos:
     invariance = mean over time t and video pairs i < j of ||e_it - e_jt||^2 / temperature
 
 and, so that the embedding cannot satisfy that by collapsing, a decoder reconstructs
-each frame (28 x 28) from the encoder's features:
+each frame (28 x 28) from the encoder's features (the spec's U-Net on its stage maps,
+``xirl_core.algos.lifs``; the decoder is the caller's, this takes its output):
 
     loss = invariance + reconstruction_weight * MSE(reconstruction, target)
 """

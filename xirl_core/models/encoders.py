@@ -15,7 +15,10 @@ What the trainer and the algorithms rely on, on every encoder:
   head (``head`` is the identity), so the embedding is the pooled features themselves
   (the ImageNet baseline's 512-d ResNet-18 features);
 - ``forward_with_features(x)``: (embeddings, pooled features) of one forward pass, for
-  algorithms that train something on the features as well (LIFS's decoder).
+  algorithms that train something on the features as well (LIFS's pooled decoder);
+- ``stage_channels`` and ``forward_with_feature_maps(x)``: (embeddings, the output map
+  of each stage, the first (finest) first) of one forward pass, for a decoder that
+  takes every stage's map as a skip connection (LIFS's U-Net).
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ class SmallCNN(nn.Module):
     reference's ResNet-18 head (spec: Encoder, "one Linear(512, 32)"); with
     ``embedding_dim=None`` there is no head and the pooled features are the output.
     ``features`` is the conv stack (a module, not a method as on the ResNet: the name
-    is in the state dicts of existing checkpoints).
+    is in the state dicts of existing checkpoints); each block is a stage.
     """
 
     def __init__(self, embedding_dim: int | None = 32, width: int = 32, depth: int = 4) -> None:
@@ -49,8 +52,9 @@ class SmallCNN(nn.Module):
             )
         layers: list[nn.Module] = []
         channels = 3
-        for i in range(depth):
-            out = width * 2 ** min(i, 3)
+        self.depth = depth
+        self.stage_channels = tuple(width * 2 ** min(i, 3) for i in range(depth))
+        for out in self.stage_channels:
             layers += [
                 nn.Conv2d(channels, out, kernel_size=3, stride=2, padding=1, bias=False),
                 nn.BatchNorm2d(out),
@@ -65,6 +69,15 @@ class SmallCNN(nn.Module):
         """(embeddings (N, embedding_dim), pooled features (N, feature_dim))."""
         pooled = self.features(x).mean(dim=(-2, -1))
         return self.head(pooled), pooled
+
+    def forward_with_feature_maps(self, x: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        """(embeddings (N, embedding_dim), each block's output (N, stage_channels[i],
+        H_i, W_i), the first block's first)."""
+        maps = []
+        for i in range(self.depth):  # conv, BatchNorm, ReLU per block
+            x = self.features[3 * i : 3 * i + 3](x)
+            maps.append(x)
+        return self.head(x.mean(dim=(-2, -1))), maps
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.features(x).mean(dim=(-2, -1)))

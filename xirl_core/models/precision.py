@@ -58,6 +58,10 @@ class FastEncoder(nn.Module):
     def feature_dim(self) -> int:
         return int(self.encoder.feature_dim)
 
+    @property
+    def stage_channels(self) -> tuple[int, ...]:
+        return tuple(self.encoder.stage_channels)
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=self.bf16):
             out = self.encoder(self._layout(x))
@@ -68,6 +72,14 @@ class FastEncoder(nn.Module):
         with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=self.bf16):
             embs, features = self.encoder.forward_with_features(self._layout(x))
         return embs.float(), features.float()
+
+    def forward_with_feature_maps(self, x: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        """The encoder's embeddings (fp32) and stage maps, left in the precision they
+        were computed in (bf16 under autocast) and their layout: a decoder on them (the
+        LIFS U-Net) then runs in that precision too, where it costs 2x less than fp32."""
+        with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+            embs, maps = self.encoder.forward_with_feature_maps(self._layout(x))
+        return embs.float(), list(maps)
 
     def _layout(self, x: torch.Tensor) -> torch.Tensor:
         return x.contiguous(memory_format=torch.channels_last) if self.channels_last else x

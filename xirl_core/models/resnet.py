@@ -61,7 +61,8 @@ class ResNet18(nn.Module):
     ``width`` is the channel count of the stem and of ``layer1`` (64 in the standard
     network) and doubles per stage; ``depth`` (1..4) is how many of the four stages are
     built, so ``feature_dim = width * 2 ** (depth - 1)`` (512 in the standard network).
-    Only ``width=64, depth=4`` fits the ImageNet checkpoint.
+    Only ``width=64, depth=4`` fits the ImageNet checkpoint. The stages are
+    ``layer1`` .. ``layer{depth}``; ``stage_channels`` are their output channels.
     """
 
     def __init__(self, embedding_dim: int | None = 32, width: int = 64, depth: int = 4) -> None:
@@ -85,6 +86,7 @@ class ResNet18(nn.Module):
             self.add_module(f"layer{stage + 1}", blocks)
             channels = out
         self.feature_dim = channels
+        self.stage_channels = tuple(width * 2**stage for stage in range(depth))
         for module in self.modules():
             if isinstance(module, nn.Conv2d):
                 nn.init.kaiming_normal_(module.weight, mode="fan_out", nonlinearity="relu")
@@ -108,6 +110,16 @@ class ResNet18(nn.Module):
         """(embeddings (N, embedding_dim), pooled features (N, feature_dim))."""
         pooled = self.features(x)
         return self.head(pooled), pooled
+
+    def forward_with_feature_maps(self, x: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        """(embeddings (N, embedding_dim), each stage's output (N, stage_channels[i],
+        H_i, W_i), ``layer1``'s first): the maps a U-Net decoder takes as skips."""
+        x = self.maxpool(self.relu(self.bn1(self.conv1(x))))
+        maps = []
+        for stage in self.stages():
+            x = stage(x)
+            maps.append(x)
+        return self.head(x.mean(dim=(-2, -1))), maps
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.features(x))

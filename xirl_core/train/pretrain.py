@@ -272,7 +272,7 @@ class _Trainer:
         with torch.random.fork_rng(devices=[]):  # the caller's global RNG stays untouched
             torch.manual_seed(config.train.seed)
             self.encoder = build_encoder(config.model)
-            self.algo.setup(self.encoder.feature_dim)  # after the encoder: its init unchanged
+            self.algo.setup(self.encoder)  # after the encoder: its init unchanged
         self.encoder.to(self.device)
         self.algo.modules.to(self.device)
         self.forward = FastEncoder(self.encoder, self.precision, config.train.channels_last)
