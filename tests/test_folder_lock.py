@@ -160,7 +160,38 @@ def test_train_rl_resume_into_a_held_folder_is_refused_and_writes_nothing(holder
     assert result.exit_code == 1, result.output
     errors = errors_of(result)
     assert errors == [f"error: {held_message('train-rl', out, proc.pid)}"], result.stderr
+    assert "run:" not in result.stderr  # refused before the run is announced
     assert snapshot(out) == before
+
+
+def test_embed_goal_on_a_run_still_training_is_refused(tiny_dataset, tmp_path):
+    out = tmp_path / "run"
+    assert (
+        CliRunner()
+        .invoke(
+            app,
+            [
+                "pretrain",
+                "--data",
+                str(tiny_dataset),
+                "--out",
+                str(out),
+                "--max-iters",
+                "2",
+                *tiny_pretrain_args(16),
+            ],
+        )
+        .exit_code
+        == 0
+    )
+    with folder_lock(out, "pretrain"):  # as a `pretrain --resume` holds it while training
+        before = snapshot(out)
+        result = CliRunner().invoke(app, ["embed-goal", str(out)])
+        assert result.exit_code == 1, result.output
+        assert errors_of(result) == [f"error: {held_message('pretrain', out, os.getpid())}"]
+        assert snapshot(out) == before
+    assert CliRunner().invoke(app, ["embed-goal", str(out)]).exit_code == 0  # free again
+    assert (out / "reward.json").is_file()
 
 
 def test_pretrain_into_a_held_folder_is_refused_before_decoding(tiny_dataset, tmp_path):

@@ -29,6 +29,7 @@ from xirl_cli.runs import (
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import RLConfig, rl_preset_layer
+from xirl_core.folder_lock import check_unlocked
 from xirl_core.run_names import rl_run_name
 
 
@@ -108,6 +109,7 @@ def train_rl(
         name = reward or "env"
         run_dir = out if out is not None else default_out(name, config.embodiment, config.seed)
         refuse_existing(run_dir, resume)
+        check_unlocked(run_dir, "train-rl")  # before the run is announced
         shown = f"{config.embodiment}, reward {config.reward}, {config.steps} steps"
         typer.echo(f"run: {run_dir}  ({shown}, preset {config.preset or 'none'})", err=True)
         from xirl_core.rl import train_sac  # torch loads only now

@@ -10,7 +10,8 @@ classifier needs nothing embedded and only records its probabilities on those fr
 
 Writes ``reward.json`` (the kind, its settings, the render size, and the checkpoint it
 was made from with its sha256) into the run folder; ``load_reward`` refuses a run
-without it, or whose checkpoint changed since.
+without it, or whose checkpoint changed since. A run that ``xirl pretrain`` is still
+training is refused: its goal would be of a checkpoint about to be replaced.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from xirl_core.data import frames as codec
 from xirl_core.data.dataset import VideoRecord, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.errors import DatasetError, RewardError
+from xirl_core.folder_lock import check_unlocked
 from xirl_core.io import atomic_write_json
 from xirl_core.preprocess import resize_frames
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION, file_sha256
@@ -48,6 +50,7 @@ def embed_goal(
     ``distance`` (distance-to-goal rewards only) defaults to ``l2``.
     """
     run = Path(run_dir)
+    check_unlocked(run, "pretrain")
     metadata = rf.load_metadata(run)
     kind = REWARD_KINDS[ALGORITHMS[rf.load_config(run).algo].reward_kind]
     root = Path(data_root) if data_root is not None else Path(metadata["dataset"])
