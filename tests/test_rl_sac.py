@@ -178,6 +178,16 @@ def test_state_dict_round_trip_restores_the_agent():
 
 
 # -- precision -------------------------------------------------------------------------------
+def test_a_cpu_without_bf16_units_runs_autocasts_linear(monkeypatch):
+    # oneDNN refuses the fused bf16 call on such a CPU (an AMD EPYC without AVX512-BF16)
+    monkeypatch.setattr(networks, "cpu_has_bf16_units", lambda: False)
+    net = mlp(OBS, [8], 2)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        out = mlp_forward(net, torch.randn(4, OBS, requires_grad=True))
+    assert out.dtype == torch.bfloat16
+    assert type(out.grad_fn).__name__ == "AddmmBackward0"
+
+
 def test_fused_bf16_layers_give_autocast_values_and_gradients():
     torch.manual_seed(0)
     net = mlp(OBS, [32, 32], 3)
@@ -194,7 +204,7 @@ def test_fused_bf16_layers_give_autocast_values_and_gradients():
         assert out.dtype == torch.bfloat16  # the products ran in bf16
         out.float().square().sum().backward()
         results.append([out.detach().float(), x.grad, *(p.grad for p in net.parameters())])
-    if networks._LINEAR_POINTWISE is not None:  # a build with oneDNN: the fused layers ran
+    if networks._fused_bf16_available():  # oneDNN and bf16 units: the fused layers ran
         assert type(out.grad_fn).__name__ == "_LinearBF16Backward"
     for a, b in zip(*results, strict=True):
         assert b.dtype == torch.float32

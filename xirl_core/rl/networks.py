@@ -9,8 +9,9 @@ Precision: parameters are fp32. Under ``torch.autocast("cpu", dtype=torch.bfloat
 (SAC's ``precision="bf16"``) the MLPs run their matrix products in bf16 (AMX units),
 through ``mlp_forward``: one oneDNN call per layer with the bias and the ReLU fused in,
 and a hand-written backward (the values are those of autocast's ``nn.Linear``; an
-update of the paper's networks takes ~15% less time). Every network output is cast
-back to fp32, so the distribution math (log-std squash, tanh log-det,
+update of the paper's networks takes ~15% less time) on a CPU with bf16 units; on one
+without, autocast's ``nn.Linear`` (oneDNN refuses the fused bf16 call there). Every
+network output is cast back to fp32, so the distribution math (log-std squash, tanh log-det,
 log-probabilities) and the losses stay in fp32.
 """
 
@@ -21,6 +22,8 @@ import math
 import torch
 import torch.nn.functional as F
 from torch import nn
+
+from xirl_core.models.precision import cpu_has_bf16_units
 
 LOG_2 = math.log(2.0)
 LOG_2PI = math.log(2.0 * math.pi)
@@ -85,9 +88,15 @@ class _LinearBF16(torch.autograd.Function):
         return grad_x, grad_w, grad_b, None
 
 
+def _fused_bf16_available() -> bool:
+    """oneDNN's fused linear and a CPU with bf16 units: oneDNN has no bf16 inner-product
+    primitive for one without (an AMD EPYC without AVX512-BF16 refuses the call)."""
+    return _LINEAR_POINTWISE is not None and cpu_has_bf16_units()
+
+
 def _fused_bf16() -> bool:
     return (
-        _LINEAR_POINTWISE is not None
+        _fused_bf16_available()
         and torch.is_autocast_enabled("cpu")
         and torch.get_autocast_dtype("cpu") == torch.bfloat16
     )
