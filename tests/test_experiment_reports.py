@@ -107,3 +107,26 @@ def test_rl_per_seed_table_shows_each_run_at_even_steps_and_its_minutes(tmp_path
         "| env-longstick-s1 | 0.10 0.30 | 4 |",
     ]
     assert rl.per_seed_table(tmp_path, "mediumstick") == ""
+
+
+def test_keep_records_copies_the_text_records_only_and_the_report_reads_the_copy(tmp_path):
+    keep = load("keep_records")
+    rl = load("rl_cross_embodiment")
+    src, dest = tmp_path / "runs", tmp_path / "kept"
+    evals = [{"step": 5000, "eval/success": 0.5}, {"step": 10000, "eval/success": 0.9}]
+    write_lines(src / "tcc-longstick-s0" / "metrics.jsonl", evals)
+    (src / "tcc-longstick-s0" / "config.yaml").write_text("seed: 0\n")
+    for junk in ("checkpoints/latest.pt", "checkpoints/meta.json", "videos/a.mp4", ".lock",
+                 "buffer.npy", "logs/run.json"):  # fmt: skip
+        (src / "tcc-longstick-s0" / junk).parent.mkdir(parents=True, exist_ok=True)
+        (src / "tcc-longstick-s0" / junk).write_bytes(b"x")
+    assert keep.keep_records(src, dest) == [
+        Path("tcc-longstick-s0/config.yaml"),
+        Path("tcc-longstick-s0/metrics.jsonl"),
+    ]
+    assert {p.name for p in dest.rglob("*") if p.is_file()} == {"config.yaml", "metrics.jsonl"}
+    assert keep.keep_records(src, dest) == []  # nothing new
+    write_lines(src / "tcc-longstick-s0" / "metrics.jsonl", [*evals, {"step": 15000}])
+    assert keep.keep_records(src, dest) == [Path("tcc-longstick-s0/metrics.jsonl")]
+    table = rl.report(argparse.Namespace(out=dest, embodiment="longstick"))
+    assert "| tcc" in table and "10,000" in table

@@ -1,0 +1,69 @@
+"""Copy the text records of run folders (or a sweep) into the repository, to keep them.
+
+Science runs live in ignored folders (``runs/``, ``sweeps/``) on the machine that made
+them; a machine that is lost takes their curves with it. The records are small (a
+250k-step RL run's ``metrics.jsonl`` is tens of kB) and are all the reports read: this
+copies every ``.json``, ``.jsonl``, ``.yaml``, ``.md`` and ``.csv`` file under SOURCE to
+the same relative path under DEST, and nothing else (no checkpoints, replay buffers,
+videos or frames). ``rl_cross_embodiment.py --report --out DEST`` and ``xirl report
+DEST`` then work from the copy as from the original.
+
+    python experiments/keep_records.py runs/rl-science docs/records/rl-science
+    python experiments/keep_records.py sweeps/cpu-full docs/records/cpu-full
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from xirl_core.io import atomic_write_bytes
+
+RECORD_SUFFIXES = frozenset({".json", ".jsonl", ".yaml", ".md", ".csv"})
+SKIPPED_FOLDERS = frozenset({"checkpoints", "videos", "frames", "logs"})
+
+
+def records_under(source: Path) -> list[Path]:
+    """The record files under ``source``, relative to it, sorted; hidden files, and
+    whatever lies in checkpoint, video, frame or log folders, are not records."""
+    found = []
+    for path in source.rglob("*"):
+        rel = path.relative_to(source)
+        if not path.is_file() or path.suffix not in RECORD_SUFFIXES:
+            continue
+        if any(part.startswith(".") or part in SKIPPED_FOLDERS for part in rel.parts):
+            continue
+        found.append(rel)
+    return sorted(found)
+
+
+def keep_records(source: Path, dest: Path) -> list[Path]:
+    """Copy the records of ``source`` to ``dest`` (each file renamed into place whole);
+    returns the relative paths copied. A record that is being written (a run's
+    ``metrics.jsonl``) is copied as it is now; copying again later brings it up to date."""
+    copied = []
+    for rel in records_under(source):
+        data = (source / rel).read_bytes()
+        target = dest / rel
+        if target.is_file() and target.read_bytes() == data:
+            continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(target, data)
+        copied.append(rel)
+    return copied
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("source", type=Path)
+    parser.add_argument("dest", type=Path)
+    args = parser.parse_args()
+    if not args.source.is_dir():
+        parser.error(f"{args.source} is not a folder")
+    copied = keep_records(args.source, args.dest)
+    total = sum((args.dest / rel).stat().st_size for rel in copied)
+    print(f"copied {len(copied)} record files ({total / 1024:.0f} kB) to {args.dest}")
+
+
+if __name__ == "__main__":
+    main()
