@@ -1,10 +1,15 @@
 """``run_sweep``: run a plan's cells on a backend, dependencies first, each cell once.
 
 Cells already done (``Plan.status``) are skipped; the others start as soon as every
-cell they depend on is done, up to the backend's capacity. A failed cell does not stop
-the sweep: the cells depending on it, directly or not, are skipped and reported as
-such, and everything else runs. ``on_event`` hears of every cell that starts, finishes,
-fails or is skipped, in the driver process, so a CLI can draw it.
+cell they depend on is done, up to the backend's capacity. Of the cells ready at once,
+the latest stage goes first (train-rl before eval-alignment before embed-goal before
+pretrain, plan order within a stage): a grid that takes days then finishes whole
+chains, an encoder and its RL seeds, one after another, so a report made in the
+middle of it has complete rows rather than every encoder and no learning curve. A
+failed cell does not stop the sweep: the cells depending on it, directly or not, are
+skipped and reported as such, and everything else runs. ``on_event`` hears of every
+cell that starts, finishes, fails or is skipped, in the driver process, so a CLI can
+draw it.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from typing import Any, Literal
 
 from xirl_core.folder_lock import folder_lock
 from xirl_core.sweep.backends import Backend
+from xirl_core.sweep.grid import STAGE_NAMES
 from xirl_core.sweep.plan import Cell, Plan, write_plan
 
 Outcome = Literal["done before", "done", "failed", "skipped"]
@@ -84,7 +90,7 @@ def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> Swe
     running: dict[Any, Cell] = {}
     capacity = backend.capacity()
     while pending or running:
-        for cell in list(pending):
+        for cell in sorted(pending, key=_latest_stage_first):
             failed_dep = next(
                 (d for d in cell.deps if result.outcomes.get(d) in ("failed", "skipped")),
                 None,
@@ -121,3 +127,7 @@ def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> Swe
                 result.errors[cell.id] = outcome.get("error") or "failed"
                 emit(CellEvent("failed", cell, seconds, result.errors[cell.id], log))
     return result
+
+
+def _latest_stage_first(cell: Cell) -> int:
+    return -STAGE_NAMES.index(cell.stage)

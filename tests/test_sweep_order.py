@@ -1,0 +1,66 @@
+"""The order in which a sweep starts its cells: dependencies first, and of the cells
+ready at once the latest stage first, so whole chains (an encoder, its goal, its RL
+seeds) finish before the next encoder starts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from xirl_core.sweep import build_plan, load_grid
+from xirl_core.sweep.runner import run_sweep
+
+TINY = Path(__file__).resolve().parent / "grids" / "tiny.yaml"
+
+
+class RecordingBackend:
+    """Runs nothing: every submitted cell finishes at the next wait, one at a time."""
+
+    def __init__(self, jobs: int) -> None:
+        self.jobs = jobs
+        self.started: list[str] = []
+        self.queue: list[str] = []
+
+    def capacity(self) -> int:
+        return self.jobs
+
+    def submit(self, task, resources):
+        self.started.append(task["id"])
+        self.queue.append(task["id"])
+        return task["id"]
+
+    def wait(self, handles):
+        first = next(h for h in self.queue if h in handles)
+        self.queue.remove(first)
+        return [(first, {"id": first, "status": "done", "seconds": 0.0})]
+
+    def close(self) -> None:
+        pass
+
+
+def test_ready_cells_of_later_stages_start_first(tmp_path):
+    grid = yaml.safe_load(TINY.read_text())
+    grid["axes"]["algorithms"] = ["tcc", "tcn", "env"]
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(grid))
+    plan = build_plan(load_grid(path), tmp_path / "sweep")
+    backend = RecordingBackend(jobs=1)
+    result = run_sweep(plan, backend)
+    assert result.ok
+    order = [plan.by_id[i] for i in backend.started]
+    assert len(order) == len(list(plan))  # every cell once
+    labels = [f"{c.stage}:{c.name}" for c in order]
+    position = {label: i for i, label in enumerate(labels)}
+    for cell in order:  # dependencies first
+        assert all(position[f"{plan.by_id[d].stage}:{plan.by_id[d].name}"] < position[
+            f"{cell.stage}:{cell.name}"] for d in cell.deps)  # fmt: skip
+    stages = [c.stage for c in order]
+    # env's RL needs nothing: it goes before the dataset is even collected
+    assert stages[:2] == ["train-rl", "train-rl"] and stages[2] == "collect"
+    # tcc's whole chain (goal, both RL seeds, alignment) before tcn's encoder starts
+    tcn_pretrain = next(i for i, c in enumerate(order) if c.stage == "pretrain" and "tcn" in c.name)
+    tcc_chain = [i for i, c in enumerate(order) if c.stage != "collect" and "tcc" in c.name]
+    assert len(tcc_chain) == 5 and max(tcc_chain) < tcn_pretrain
+    tcc_stages = [order[i].stage for i in tcc_chain]
+    assert tcc_stages == ["pretrain", "embed-goal", "train-rl", "train-rl", "eval-alignment"]
