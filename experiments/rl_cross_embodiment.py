@@ -118,8 +118,8 @@ def per_seed_table(root: Path, embodiment: str, columns: int = 25) -> str:
 def report(args: argparse.Namespace) -> str:
     fig, ax = plt.subplots(figsize=(6, 4))
     lines = [
-        f"held-out {args.embodiment}, `--preset cpu`; mean +- std over seeds at the steps all "
-        "seeds have reached",
+        f"held-out {args.embodiment}, `--preset cpu`; mean +- std over seeds at the steps every "
+        "seed was evaluated at",
         "",
         "| reward | seeds | steps | final success | best mean success | first step mean >= 0.8 |",
         "|---|---|---|---|---|---|",
@@ -131,9 +131,13 @@ def report(args: argparse.Namespace) -> str:
         if not per_seed:
             lines.append(f"| {reward} | 0 | | not run | | |")
             continue
-        n = min(len(c) for c in per_seed)
-        steps = np.array([s for s, _ in per_seed[0][:n]])
-        values = np.array([[v for _, v in c[:n]] for c in per_seed])
+        # the steps every seed was evaluated at (runs may differ in cadence)
+        by_step = [dict(c) for c in per_seed]
+        steps = np.array(sorted(set.intersection(*(set(d) for d in by_step))))
+        if not len(steps):
+            lines.append(f"| {reward} | {len(per_seed)} | | no step common to all seeds | | |")
+            continue
+        values = np.array([[d[s] for s in steps] for d in by_step])
         mean, std = values.mean(axis=0), values.std(axis=0)
         ax.plot(steps, mean, label=f"{reward} ({len(per_seed)} seeds)")
         ax.fill_between(steps, mean - std, mean + std, alpha=0.2)

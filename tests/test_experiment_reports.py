@@ -43,6 +43,18 @@ def test_rl_report_means_over_seeds_and_steps_to_threshold(tmp_path):
     assert (tmp_path / "curves-longstick.png").stat().st_size > 1000
 
 
+def test_rl_report_aligns_seeds_evaluated_at_different_cadences(tmp_path):
+    rl = load("rl_cross_embodiment")
+    every_5k = [(5000, 0.1), (10000, 0.5), (15000, 0.7), (20000, 0.9)]
+    every_10k = [(10000, 0.7), (20000, 0.9)]
+    for seed, evals in enumerate([every_5k, every_10k]):
+        rows = [{"step": s, "eval/success": v} for s, v in evals]
+        write_lines(tmp_path / f"env-longstick-s{seed}" / "metrics.jsonl", rows)
+    table = rl.report(argparse.Namespace(out=tmp_path, embodiment="longstick"))
+    env = next(line for line in table.splitlines() if line.startswith("| env"))
+    assert env == "| env | 2 | 20,000 | 0.90 +- 0.00 | 0.90 | 20,000 |"  # means at 10k, 20k
+
+
 def test_rl_commands_resume_an_existing_run(tmp_path):
     rl = load("rl_cross_embodiment")
     args = argparse.Namespace(embodiment="mediumstick", steps=1000, pretrained=Path("pre"))
