@@ -1,13 +1,19 @@
 """The order in which a sweep starts its cells: dependencies first, and of the cells
 ready at once the latest stage first, so whole chains (an encoder, its goal, its RL
-seeds) finish before the next encoder starts."""
+seeds) finish before the next encoder starts; and ``--only``, a slice of the grid with
+what it needs."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import pytest
 import yaml
+from typer.testing import CliRunner
 
+from xirl_cli.main import app
+from xirl_core.errors import XirlError
 from xirl_core.sweep import build_plan, load_grid
 from xirl_core.sweep.runner import run_sweep
 
@@ -40,11 +46,7 @@ class RecordingBackend:
 
 
 def test_ready_cells_of_later_stages_start_first(tmp_path):
-    grid = yaml.safe_load(TINY.read_text())
-    grid["axes"]["algorithms"] = ["tcc", "tcn", "env"]
-    path = tmp_path / "grid.yaml"
-    path.write_text(yaml.safe_dump(grid))
-    plan = build_plan(load_grid(path), tmp_path / "sweep")
+    plan, _ = plan_of(tmp_path, ["tcc", "tcn", "env"])
     backend = RecordingBackend(jobs=1)
     result = run_sweep(plan, backend)
     assert result.ok
@@ -64,3 +66,46 @@ def test_ready_cells_of_later_stages_start_first(tmp_path):
     assert len(tcc_chain) == 5 and max(tcc_chain) < tcn_pretrain
     tcc_stages = [order[i].stage for i in tcc_chain]
     assert tcc_stages == ["pretrain", "embed-goal", "train-rl", "train-rl", "eval-alignment"]
+
+
+def plan_of(tmp_path, algorithms):
+    grid = yaml.safe_load(TINY.read_text())
+    grid["axes"]["algorithms"] = algorithms
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(grid))
+    return build_plan(load_grid(path), tmp_path / "sweep"), path
+
+
+def test_only_runs_the_matching_cells_and_what_they_need(tmp_path):
+    plan, _ = plan_of(tmp_path, ["tcc", "env"])
+    part = plan.select(["tcc-longstick-s0"])
+    assert [(c.stage, c.name) for c in part] == [
+        ("collect", plan.of_stage("collect")[0].name),
+        ("pretrain", "tcc-holdout-longstick"),
+        ("embed-goal", "tcc-holdout-longstick"),
+        ("train-rl", "tcc-longstick-s0"),
+    ]
+    assert {c.name for c in plan.select(["env-*"])} == {"env-longstick-s0", "env-longstick-s1"}
+    backend = RecordingBackend(jobs=2)
+    result = run_sweep(plan, backend, only=part)
+    assert result.ok and set(backend.started) == {c.id for c in part}
+    assert result.counts()["train-rl"] == {"done": 1}  # the slice's cells only
+    written = json.loads((plan.out / "sweep.json").read_text())
+    assert len(written["cells"]) == len(plan.cells)  # the report still sees the whole grid
+
+
+def test_only_a_pattern_that_matches_nothing_is_one_error_line(tmp_path):
+    plan, grid = plan_of(tmp_path, ["tcc", "env"])
+    with pytest.raises(XirlError, match=r"--only 'tcn-\*' matches no cell of the grid"):
+        plan.select(["tcc-*", "tcn-*"])
+    result = CliRunner().invoke(
+        app, ["sweep", str(grid), "-o", str(tmp_path / "s"), "--only", "tcn-*", "--dry-run"]
+    )
+    assert result.exit_code != 0
+    errors = [line for line in result.output.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "cell names look like 'tcc-longstick-s0'" in errors[0]
+    shown = CliRunner().invoke(
+        app, ["sweep", str(grid), "-o", str(tmp_path / "s"), "--only", "env-*", "--dry-run"]
+    )
+    assert shown.exit_code == 0
+    assert "total: 2 cells" in shown.output and "tcc-holdout" not in shown.output

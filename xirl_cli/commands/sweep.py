@@ -95,6 +95,15 @@ def sweep(
         str | None,
         typer.Option(help="Ray cluster address (default: RAY_ADDRESS, else a local instance)."),
     ] = None,
+    only: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--only",
+            metavar="PATTERN",
+            help="Run only the cells whose name matches (shell-style: 'tcn-*', "
+            "'*-longstick-s0') and what they need; repeatable.",
+        ),
+    ] = None,
 ) -> None:
     """Run a grid of experiments: every cell once, dependencies first, resumably."""
     with user_errors(as_settings=True):
@@ -103,22 +112,25 @@ def sweep(
 
         folder = out if out is not None else default_out(grid_file, grid.name)
         plan = build_plan(grid, folder)
-        status = plan.status()
+        work = plan.select(only) if only else plan
+        every = plan.status()
+        status = {c.id: every[c.id] for c in work}
         if dry_run:
-            print_plan(plan, status)
+            print_plan(work, status)
             return
         from xirl_core.sweep import make_backend, run_sweep
 
         runner = make_backend(backend, jobs, ray_address)
         todo = sum(s != "done" for s in status.values())
+        sliced = f" (--only: {len(work.cells)} of {len(plan.cells)})" if only else ""
         typer.echo(
-            f"sweep {grid.name}: {len(plan.cells)} cells, {todo} to run, in {plan.out} "
+            f"sweep {grid.name}: {len(work.cells)} cells{sliced}, {todo} to run, in {plan.out} "
             f"(backend {backend})",
             err=True,
         )
         progress = SweepProgress(todo, Console(stderr=True))
         try:
-            result = run_sweep(plan, runner, on_event=progress)
+            result = run_sweep(plan, runner, on_event=progress, only=work if only else None)
         except KeyboardInterrupt:
             progress.stop()
             typer.echo(

@@ -30,9 +30,10 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
+from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import Any
 
@@ -142,6 +143,27 @@ class Plan:
 
     def of_stage(self, stage: str) -> list[Cell]:
         return [c for c in self.cells if c.stage == stage]
+
+    def select(self, patterns: Sequence[str]) -> Plan:
+        """The cells whose name or label matches one of the shell-style ``patterns``
+        (``tcn-*``, ``*-longstick-s0``), and every cell they need: a slice of the grid
+        to run now (another machine, a later session) with the same IDs and folders.
+        A pattern that matches no cell is an XirlError naming it."""
+        keep: set[str] = set()
+        for pattern in patterns:
+            hits = [c for c in self.cells if fnmatchcase(c.name, pattern)
+                    or fnmatchcase(c.label, pattern)]  # fmt: skip
+            if not hits:
+                example = next((c.name for c in self.cells if c.stage == "train-rl"), "")
+                hint = f" (cell names look like {example!r})" if example else ""
+                raise XirlError(f"--only {pattern!r} matches no cell of the grid{hint}")
+            todo = [c.id for c in hits]
+            while todo:
+                cell_id = todo.pop()
+                if cell_id not in keep:
+                    keep.add(cell_id)
+                    todo.extend(self.by_id[cell_id].deps)
+        return Plan(self.grid, self.out, [c for c in self.cells if c.id in keep])
 
     def abs(self, relative: str) -> Path:
         return self.out / relative

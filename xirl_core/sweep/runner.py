@@ -69,19 +69,24 @@ class SweepResult:
 
 
 def run_sweep(
-    plan: Plan, backend: Backend, on_event: Callable[[CellEvent], None] | None = None
+    plan: Plan,
+    backend: Backend,
+    on_event: Callable[[CellEvent], None] | None = None,
+    only: Plan | None = None,
 ) -> SweepResult:
-    """Run every cell of ``plan`` that is not done; writes ``sweep.json`` first."""
+    """Run every cell of ``plan`` that is not done, or of its slice ``only``
+    (``Plan.select``); writes ``sweep.json`` first, always the whole plan, so that a
+    report of the folder covers the grid whatever slice ran last."""
     try:
         # One driver per sweep folder (two would run the same cells into the same folders).
         with folder_lock(plan.out, "sweep", LOCK_NAME):
-            return _run(plan, backend, on_event or (lambda _event: None))
+            write_plan(plan)
+            return _run(only or plan, backend, on_event or (lambda _event: None))
     finally:
         backend.close()
 
 
 def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> SweepResult:
-    write_plan(plan)
     result = SweepResult(plan)
     for cell_id, status in plan.status().items():
         if status == "done":
