@@ -1,0 +1,41 @@
+embodiment: mediumstick
+preset: cpu
+variant: TestLayout
+reward: learned
+reward_run: runs/quality/untrained-holdout-mediumstick
+env_reward_weight: 1.0
+steps: 250000
+seed_steps: 2000
+num_envs: 8
+updates_per_step: 0.5
+frame_stack: 3
+max_episode_steps: null
+eval_every: 5000
+eval_episodes: 20
+eval_videos: 2
+video_size: 128
+log_every: 1000
+checkpoint_every: 10000
+device: auto
+torch_threads: 1
+seed: 1
+sac:
+  hidden_sizes:
+  - 256
+  - 256
+  batch_size: 256
+  buffer_size: 1000000
+  lr: 0.0003
+  adam_betas:
+  - 0.9
+  - 0.999
+  init_temperature: 0.1
+  learn_temperature: true
+  target_entropy: null
+  log_std_min: -5.0
+  log_std_max: 2.0
+  discount: 0.99
+  tau: 0.005
+  critic_target_update_every: 2
+  actor_update_every: 1
+  precision: auto
