@@ -20,12 +20,15 @@ from pathlib import Path
 from xirl_core.io import atomic_write_bytes
 
 RECORD_SUFFIXES = frozenset({".json", ".jsonl", ".yaml", ".md", ".csv"})
-SKIPPED_FOLDERS = frozenset({"checkpoints", "videos", "frames", "logs"})
+# checkpoints, videos and logs of runs; a dataset's split folders (a sweep's collect
+# cell), whose per-demo JSON describes videos that are not kept (its dataset.json is)
+SKIPPED_FOLDERS = frozenset({"checkpoints", "videos", "frames", "logs", "train", "valid"})
 
 
 def records_under(source: Path) -> list[Path]:
     """The record files under ``source``, relative to it, sorted; hidden files, and
-    whatever lies in checkpoint, video, frame or log folders, are not records."""
+    whatever lies in checkpoint, video, frame, log or dataset split folders, are not
+    records."""
     found = []
     for path in source.rglob("*"):
         rel = path.relative_to(source)

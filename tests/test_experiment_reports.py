@@ -129,7 +129,7 @@ def test_keep_records_copies_the_text_records_only_and_the_report_reads_the_copy
     write_lines(src / "tcc-longstick-s0" / "metrics.jsonl", evals)
     (src / "tcc-longstick-s0" / "config.yaml").write_text("seed: 0\n")
     for junk in ("checkpoints/latest.pt", "checkpoints/meta.json", "videos/a.mp4", ".lock",
-                 "buffer.npy", "logs/run.json"):  # fmt: skip
+                 "buffer.npy", "logs/run.json", "valid/longstick/0/demo.json"):  # fmt: skip
         (src / "tcc-longstick-s0" / junk).parent.mkdir(parents=True, exist_ok=True)
         (src / "tcc-longstick-s0" / junk).write_bytes(b"x")
     assert keep.keep_records(src, dest) == [
