@@ -41,7 +41,7 @@ class RecordingBackend:
         self.queue.remove(first)
         return [(first, {"id": first, "status": "done", "seconds": 0.0})]
 
-    def close(self) -> None:
+    def close(self, abandon: bool = False) -> None:
         pass
 
 

@@ -1,9 +1,12 @@
 """What every training command shares: its progress bar, the rules of ``--resume``, and
-how an interrupted run is reported (the run folder keeps its last checkpoint)."""
+how an interrupted run is reported (the run folder keeps its last checkpoint), whether
+Ctrl-C or a SIGTERM (``kill``, a cluster scheduler's pre-emption) stopped it."""
 
 from __future__ import annotations
 
 import contextlib
+import signal
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
@@ -84,10 +87,32 @@ def refuse_existing(run_dir: Path, resume: bool) -> None:
 
 
 @contextlib.contextmanager
-def interruptible(command: str, run_dir: Path, bar: RunBar) -> Iterator[None]:
-    """Ctrl-C: stop the bar, say how to continue, exit 130; the bar stops in any case."""
+def terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt for the block, as Ctrl-C does, so that a job
+    killed by a scheduler or ``kill`` winds down the way an interrupted one does (its
+    workers stopped, its files closed, the line that says how to continue) instead of
+    vanishing mid-write."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set from the main thread
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
     try:
         yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def interruptible(command: str, run_dir: Path, bar: RunBar) -> Iterator[None]:
+    """Ctrl-C or SIGTERM: stop the bar, say how to continue, exit 130; the bar stops in
+    any case."""
+    try:
+        with terminate_as_interrupt():
+            yield
     except KeyboardInterrupt:
         bar.stop()
         typer.echo(

@@ -7,6 +7,7 @@ done and resumes what was interrupted. ``--dry-run`` prints the plan and runs no
 
 from __future__ import annotations
 
+import shlex
 import sys
 from datetime import datetime
 from pathlib import Path
@@ -18,7 +19,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from xirl_cli.errors import user_errors
-from xirl_cli.runs import EXIT_INTERRUPTED
+from xirl_cli.runs import EXIT_INTERRUPTED, terminate_as_interrupt
 from xirl_core.sweep.grid import STAGE_NAMES, load_grid
 
 STATUS_STYLE = {"done": "green", "partial": "yellow", "todo": "default"}
@@ -130,12 +131,15 @@ def sweep(
         )
         progress = SweepProgress(todo, Console(stderr=True))
         try:
-            result = run_sweep(plan, runner, on_event=progress, only=work if only else None)
+            with terminate_as_interrupt():
+                result = run_sweep(plan, runner, on_event=progress, only=work if only else None)
         except KeyboardInterrupt:
             progress.stop()
+            where = [shlex.quote(str(grid_file)), "--out", shlex.quote(str(folder))]
+            again = " ".join(where + rerun_args(backend, jobs, ray_address, only))
             typer.echo(
                 "interrupted: finished cells are kept and interrupted ones resume from their "
-                f"checkpoints; run `xirl sweep {grid_file} --out {folder}` again",
+                f"checkpoints; run `xirl sweep {again}` again",
                 err=True,
             )
             raise typer.Exit(EXIT_INTERRUPTED) from None
@@ -144,6 +148,21 @@ def sweep(
     print_summary(result)
     if not result.ok:
         raise typer.Exit(1)
+
+
+def rerun_args(
+    backend: str, jobs: int | None, ray_address: str | None, only: list[str] | None
+) -> list[str]:
+    """The options that chose this run's cells and where they ran, for the line that says
+    how to continue it."""
+    args = [] if backend == "local" else ["--backend", backend]
+    if jobs is not None:
+        args += ["--jobs", str(jobs)]
+    if ray_address is not None:
+        args += ["--ray-address", shlex.quote(ray_address)]
+    for pattern in only or []:
+        args += ["--only", shlex.quote(pattern)]
+    return args
 
 
 def _console() -> Console:

@@ -39,8 +39,9 @@ class Backend(Protocol):
     def wait(self, handles: list[Any]) -> list[tuple[Any, Result]]:
         """Block until at least one of ``handles`` finished; (handle, result) of each."""
 
-    def close(self) -> None:
-        """Stop what this backend started."""
+    def close(self, abandon: bool = False) -> None:
+        """Stop what this backend started: after the running cells finish, or, with
+        ``abandon`` (the driver interrupted), at once."""
 
 
 def _failed(task_id: str, error: str) -> Result:
@@ -75,7 +76,18 @@ class LocalBackend:
             del self.ids[future]
         return out
 
-    def close(self) -> None:
+    def close(self, abandon: bool = False) -> None:
+        if abandon:
+            # A driver stopped by SIGTERM (a scheduler's, a kill) leaves its workers running
+            # otherwise: a cell would go on training with no driver to record it, holding its
+            # folder against the rerun. Killed, it resumes from its last checkpoint.
+            # (Python 3.14 names this terminate_workers; older ones keep the processes here.)
+            terminate = getattr(self.pool, "terminate_workers", None)
+            if terminate is not None:
+                terminate()
+            else:
+                for process in list((self.pool._processes or {}).values()):
+                    process.terminate()
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -126,7 +138,10 @@ class RayBackend:
             del self.ids[ref]
         return out
 
-    def close(self) -> None:
+    def close(self, abandon: bool = False) -> None:
+        if abandon:
+            for ref in list(self.ids):
+                self.ray.cancel(ref, force=True)
         if self.started:
             self.ray.shutdown()
 

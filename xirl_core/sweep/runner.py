@@ -81,9 +81,12 @@ def run_sweep(
         # One driver per sweep folder (two would run the same cells into the same folders).
         with folder_lock(plan.out, "sweep", LOCK_NAME):
             write_plan(plan)
-            return _run(only or plan, backend, on_event or (lambda _event: None))
-    finally:
-        backend.close()
+            result = _run(only or plan, backend, on_event or (lambda _event: None))
+    except BaseException:  # interrupted (Ctrl-C, SIGTERM): the running cells stop too
+        backend.close(abandon=True)
+        raise
+    backend.close()
+    return result
 
 
 def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> SweepResult:
