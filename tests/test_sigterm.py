@@ -52,6 +52,12 @@ def alive(pid: int) -> bool:
     return True
 
 
+def children_of(pid: int) -> list[int]:
+    """The pids of ``pid``'s child processes (Linux: /proc)."""
+    tasks = Path(f"/proc/{pid}/task").glob("*/children")
+    return [int(c) for task in tasks for c in task.read_text().split()]
+
+
 def test_sigterm_stops_the_driver_and_its_running_cell(tmp_path):
     grid = long_pretraining_grid(tmp_path)
     out = tmp_path / "sweep"
@@ -68,6 +74,8 @@ def test_sigterm_stops_the_driver_and_its_running_cell(tmp_path):
         assert started, "the pretraining cell never started"
         worker = int(lock.read_text().strip())
         assert worker != driver.pid and alive(worker)
+        children = children_of(driver.pid)  # the workers and multiprocessing's tracker
+        assert worker in children
         driver.send_signal(signal.SIGTERM)
         _, stderr = driver.communicate(timeout=60)
     finally:
@@ -77,6 +85,7 @@ def test_sigterm_stops_the_driver_and_its_running_cell(tmp_path):
     assert f"--out {out} --jobs 1 --only 'tcc-*'" in stderr  # the rerun, as it was run
     assert "Traceback" not in stderr
     assert wait_for(lambda: not alive(worker), 10), "the cell's worker trained on"
+    assert wait_for(lambda: not any(map(alive, children)), 10), "a process outlived the driver"
     check_unlocked(out / encoder.path, "pretrain")  # the rerun may take the folder
     check_unlocked(out, "sweep", ".sweep.lock")
 
