@@ -53,9 +53,16 @@ def alive(pid: int) -> bool:
 
 
 def children_of(pid: int) -> list[int]:
-    """The pids of ``pid``'s child processes (Linux: /proc)."""
-    tasks = Path(f"/proc/{pid}/task").glob("*/children")
-    return [int(c) for task in tasks for c in task.read_text().split()]
+    """The pids of ``pid``'s child processes (Linux: the parent field of /proc/*/stat)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (name)"
+        except OSError:  # exited meanwhile
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
 
 
 def test_sigterm_stops_the_driver_and_its_running_cell(tmp_path):
