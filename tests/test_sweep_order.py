@@ -15,6 +15,8 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.errors import XirlError
 from xirl_core.sweep import build_plan, load_grid
+from xirl_core.sweep.backends import LocalBackend
+from xirl_core.sweep.grid import Resources
 from xirl_core.sweep.runner import run_sweep
 
 TINY = Path(__file__).resolve().parent / "grids" / "tiny.yaml"
@@ -27,11 +29,16 @@ class RecordingBackend:
         self.jobs = jobs
         self.started: list[str] = []
         self.queue: list[str] = []
+        self.beside: dict[str, set[str]] = {}  # cell -> the cells running when it started
 
     def capacity(self) -> int:
         return self.jobs
 
+    def slots(self, resources) -> int:
+        return LocalBackend.slots(self, resources)  # the local backend's rule
+
     def submit(self, task, resources):
+        self.beside[task["id"]] = set(self.queue)
         self.started.append(task["id"])
         self.queue.append(task["id"])
         return task["id"]
@@ -109,3 +116,25 @@ def test_only_a_pattern_that_matches_nothing_is_one_error_line(tmp_path):
     )
     assert shown.exit_code == 0
     assert "total: 2 cells" in shown.output and "tcc-holdout" not in shown.output
+
+
+def test_a_cell_takes_its_stages_cpus_in_local_slots(tmp_path):
+    slots = [
+        LocalBackend.slots(RecordingBackend(jobs=4), Resources(cpus=c)) for c in (0, 1, 1.5, 9)
+    ]
+    assert slots == [1, 1, 2, 4]  # rounded up, at least one, at most --jobs
+    grid = yaml.safe_load(TINY.read_text())
+    grid["stages"]["collect"]["resources"] = {"cpus": 2}
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(grid))
+    plan = build_plan(load_grid(path), tmp_path / "sweep")
+    backend = RecordingBackend(jobs=2)
+    assert run_sweep(plan, backend).ok
+    collect = plan.of_stage("collect")[0].id
+    order = backend.started
+    # env's two RL cells fill both slots first; collect, needing both, waits for both to
+    # finish, and nothing starts beside it
+    assert order.index(collect) == 2 and backend.beside[collect] == set()
+    assert collect not in backend.beside[order[3]]
+    # with one-slot stages, two cells run side by side
+    assert any(len(running) == 1 for running in backend.beside.values())

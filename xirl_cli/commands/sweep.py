@@ -90,7 +90,10 @@ def sweep(
     ] = "local",
     jobs: Annotated[
         int | None,
-        typer.Option(help="Cells run at once (local: default 1; ray: default as resources allow)."),
+        typer.Option(
+            help="local: slots, a cell taking its stage's resources.cpus (default 1); "
+            "ray: cells at once (default: as resources allow)."
+        ),
     ] = None,
     ray_address: Annotated[
         str | None,

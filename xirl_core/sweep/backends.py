@@ -4,9 +4,11 @@ Both run the same function, ``execute_cell``, on the same plain-dict tasks, so a
 gives the same result on either. A backend only starts tasks and says which finished;
 the order (dependencies first) and what to skip is ``runner.run_sweep``'s business.
 
-- ``local``: a pool of ``jobs`` worker processes (spawned, not forked: pymunk, OpenCV
-  and torch hold native state a fork would copy mid-use); a worker runs one cell at a
-  time and is reused for the next.
+- ``local``: ``jobs`` slots on a pool of worker processes (spawned, not forked:
+  pymunk, OpenCV and torch hold native state a fork would copy mid-use); a cell takes
+  its stage's ``resources.cpus`` slots (rounded up, at least 1, at most ``jobs``), so a
+  collect with 2 workers does not run beside a pretraining on 2 cores; a worker runs
+  one cell at a time and is reused for the next.
 - ``ray``: one Ray task per cell with the stage's ``resources`` (CPUs, GPUs), on the
   cluster at ``address`` or, without one, on the instance this process is attached to
   or a local one it starts. The sweep folder must be on storage every node sees.
@@ -15,6 +17,7 @@ the order (dependencies first) and what to skip is ``runner.run_sweep``'s busine
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -31,7 +34,10 @@ class Backend(Protocol):
     """Starts cells (``submit``) and hands back the results of finished ones (``wait``)."""
 
     def capacity(self) -> int | None:
-        """Cells it runs at once (None: as many as the cluster's resources allow)."""
+        """Slots it fills at once (None: as many cells as the cluster's resources allow)."""
+
+    def slots(self, resources: Resources) -> int:
+        """How many of ``capacity`` slots a cell with ``resources`` takes."""
 
     def submit(self, task: dict[str, Any], resources: Resources) -> Any:
         """Start ``execute_cell(task)``; returns a handle for ``wait``."""
@@ -58,6 +64,9 @@ class LocalBackend:
 
     def capacity(self) -> int | None:
         return self.jobs
+
+    def slots(self, resources: Resources) -> int:
+        return min(self.jobs, max(1, math.ceil(resources.cpus)))
 
     def submit(self, task: dict[str, Any], resources: Resources) -> Future:
         future = self.pool.submit(execute_cell, task)
@@ -117,6 +126,9 @@ class RayBackend:
 
     def capacity(self) -> int | None:
         return self.jobs
+
+    def slots(self, resources: Resources) -> int:
+        return 1  # --jobs caps cells; Ray itself fits them to the cluster's resources
 
     def submit(self, task: dict[str, Any], resources: Resources) -> Any:
         ref = self.remote.options(

@@ -124,8 +124,8 @@ class AlignmentSettings(XirlConfig):
 
 # -- the grid file ---------------------------------------------------------------------
 class Resources(XirlConfig):
-    """What one cell of a stage asks of a Ray cluster (the local backend runs ``--jobs``
-    cells at once whatever they ask)."""
+    """What one cell of a stage asks: of a Ray cluster, CPUs and GPUs; of the local
+    backend, ``cpus`` of its ``--jobs`` slots (rounded up, at least 1)."""
 
     cpus: float = Field(1.0, ge=0.0, description="CPUs a cell reserves.")
     gpus: float = Field(0.0, ge=0.0, description="GPUs a cell reserves (fractions share one).")

@@ -1,11 +1,14 @@
 """``run_sweep``: run a plan's cells on a backend, dependencies first, each cell once.
 
 Cells already done (``Plan.status``) are skipped; the others start as soon as every
-cell they depend on is done, up to the backend's capacity. Of the cells ready at once,
-the latest stage goes first (train-rl before eval-alignment before embed-goal before
+cell they depend on is done, up to the backend's capacity (in slots: a cell takes
+``backend.slots`` of its stage's resources). Of the cells ready at once, the latest
+stage goes first (train-rl before eval-alignment before embed-goal before
 pretrain, plan order within a stage): a grid that takes days then finishes whole
 chains, an encoder and its RL seeds, one after another, so a report made in the
-middle of it has complete rows rather than every encoder and no learning curve. A
+middle of it has complete rows rather than every encoder and no learning curve; a
+ready cell that needs more slots than are free waits for them, and the cells after it
+in that order wait behind it (else a stream of one-slot cells could starve it). A
 failed cell does not stop the sweep: the cells depending on it, directly or not, are
 skipped and reported as such, and everything else runs. ``on_event`` hears of every
 cell that starts, finishes, fails or is skipped, in the driver process, so a CLI can
@@ -96,8 +99,10 @@ def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> Swe
             result.outcomes[cell_id] = "done before"
     pending = [c for c in plan if c.id not in result.outcomes]
     running: dict[Any, Cell] = {}
+    taken: dict[Any, int] = {}  # handle -> the slots its cell holds
     capacity = backend.capacity()
     while pending or running:
+        waiting = False  # a ready cell found too few free slots: the rest wait behind it
         for cell in sorted(pending, key=_latest_stage_first):
             failed_dep = next(
                 (d for d in cell.deps if result.outcomes.get(d) in ("failed", "skipped")),
@@ -111,11 +116,17 @@ def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> Swe
                 emit(CellEvent("skipped", cell, error=why))
                 continue
             ready = all(result.outcomes.get(d) in ("done", "done before") for d in cell.deps)
-            if ready and (capacity is None or len(running) < capacity):
-                pending.remove(cell)
-                resources = plan.grid.resources(cell.stage)  # type: ignore[union-attr]
-                running[backend.submit(plan.task(cell), resources)] = cell
-                emit(CellEvent("start", cell, log=str(plan.abs(cell.log))))
+            if not ready or waiting:
+                continue
+            resources = plan.grid.resources(cell.stage)  # type: ignore[union-attr]
+            need = backend.slots(resources)
+            if capacity is not None and sum(taken.values()) + need > capacity:
+                waiting = True
+                continue
+            pending.remove(cell)
+            handle = backend.submit(plan.task(cell), resources)
+            running[handle], taken[handle] = cell, need
+            emit(CellEvent("start", cell, log=str(plan.abs(cell.log))))
         if not running:  # unreachable in dependency order; never wait on nothing
             for cell in pending:
                 result.outcomes[cell.id] = "skipped"
@@ -123,6 +134,7 @@ def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> Swe
             break
         for handle, outcome in backend.wait(list(running)):
             cell = running.pop(handle)
+            del taken[handle]
             seconds = outcome.get("seconds")
             if seconds is not None:
                 result.seconds[cell.id] = seconds
