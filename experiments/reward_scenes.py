@@ -13,6 +13,13 @@ evaluation videos (128 px renders, resized to the reward's resolution: within ab
     python experiments/reward_scenes.py --run runs/quality/tcc-holdout-mediumstick \
         -o docs/results-mediumstick-scenes.png \
         --videos "runs/rl-science/tcc-mediumstick-s*/videos/step_0250000_ep*.mp4"
+
+Several ``--run``s (one encoder per algorithm, say) print a table each and then, with
+``--body``, one table of that body's scenes, a column per run:
+
+    python experiments/reward_scenes.py -o scenes.png --body longstick \
+        --run sweeps/cpu-full/pretrain/tcc-holdout-longstick-44e93942 \
+        --run sweeps/cpu-full/pretrain/tcn-holdout-longstick-9dd2cddd
 """
 
 from __future__ import annotations
@@ -115,36 +122,68 @@ def scene_table(rewards: dict[str, list[float]], scores: dict[str, list[float]])
     return "\n".join(lines)
 
 
+def compare_table(body: str, columns: dict[str, list[float]], scores: list[float]) -> str:
+    """Markdown: a row per scene of ``body`` with its blocks in, a column per run."""
+    lines = [
+        f"| {body}: scene (blocks in) | " + " | ".join(columns) + " |",
+        "|---|" + "---|" * len(columns),
+    ]
+    for i, name in enumerate(SCENES):
+        cells = [f"{values[i]:+.2f}" for values in columns.values()]
+        lines.append(f"| {name} ({round(3 * scores[i])}/3) | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def run_label(run: Path) -> str:
+    """A run folder's name without a sweep's ``-{id8}`` suffix."""
+    head, _, tail = run.name.rpartition("-")
+    return (
+        head if head and len(tail) == 8 and all(c in "0123456789abcdef" for c in tail) else run.name
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run", type=Path, required=True, help="Run with an embedded goal.")
+    parser.add_argument(
+        "--run", type=Path, action="append", required=True,
+        help="Run with an embedded goal (repeatable).",
+    )  # fmt: skip
     parser.add_argument("-o", "--out", type=Path, required=True, help="Image of the scenes.")
     parser.add_argument("--videos", default=None, help="Glob of RL eval videos (.mp4).")
+    parser.add_argument("--body", choices=EMBODIMENTS, help="With several runs: compare them here.")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    reward = load_reward(args.run)
-    size = reward.render_size or 384
-    size = size if isinstance(size, int) else size[0]
-    rewards, scores, rows = {}, {}, []
-    for body in EMBODIMENTS:
-        frames, scores[body] = render_scenes(body, size)
-        rewards[body] = [float(v) for v in reward(np.stack(frames))]
-        rows.append(np.concatenate(frames, axis=1))
-    print(f"learned reward of {args.run} (0 = the goal embedding; blocks in the goal):\n")
-    print(scene_table(rewards, scores))
-    image = cv2.cvtColor(np.concatenate(rows, axis=0), cv2.COLOR_RGB2BGR)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(args.out), image):
-        raise SystemExit(f"error: could not write {args.out}")
-    print(f"\nscenes: {args.out} (rows {', '.join(EMBODIMENTS)}; columns as the table)")
-    if args.videos:
-        paths = sorted(glob.glob(args.videos))
-        if not paths:
-            raise SystemExit(f"error: no video matches {args.videos}")
-        values = reward(np.stack([last_frame(p, size) for p in paths]))
-        print("\nlast frame of each video:\n\n| video | reward |\n|---|---|")
-        for path, value in zip(paths, values, strict=True):
-            print(f"| {path} | {float(value):+.2f} |")
+    paths = sorted(glob.glob(args.videos)) if args.videos else []
+    if args.videos and not paths:
+        raise SystemExit(f"error: no video matches {args.videos}")
+    compared: dict[str, list[float]] = {}
+    for k, run in enumerate(args.run):
+        reward = load_reward(run)
+        size = reward.render_size or 384
+        size = size if isinstance(size, int) else size[0]
+        rewards, scores, rows = {}, {}, []
+        for body in EMBODIMENTS:
+            frames, scores[body] = render_scenes(body, size)
+            rewards[body] = [float(v) for v in reward(np.stack(frames))]
+            rows.append(np.concatenate(frames, axis=1))
+        print(f"learned reward of {run} (0 = the goal embedding; blocks in the goal):\n")
+        print(scene_table(rewards, scores) + "\n")
+        if args.body:
+            compared[run_label(run)] = rewards[args.body]
+        if k == 0:  # the scenes look the same whoever scores them
+            image = cv2.cvtColor(np.concatenate(rows, axis=0), cv2.COLOR_RGB2BGR)
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            if not cv2.imwrite(str(args.out), image):
+                raise SystemExit(f"error: could not write {args.out}")
+            print(f"scenes: {args.out} (rows {', '.join(EMBODIMENTS)}; columns as the table)\n")
+        if paths:
+            values = reward(np.stack([last_frame(p, size) for p in paths]))
+            print(f"last frame of each video, by {run}:\n\n| video | reward |\n|---|---|")
+            for path, value in zip(paths, values, strict=True):
+                print(f"| {path} | {float(value):+.2f} |")
+            print()
+    if args.body:
+        print(compare_table(args.body, compared, scores[args.body]))
 
 
 if __name__ == "__main__":

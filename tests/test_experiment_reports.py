@@ -105,6 +105,18 @@ def test_reward_scenes_place_what_their_names_say():
         assert len({f.tobytes() for f in frames}) == len(expected)  # no two scenes alike
     table = scenes.scene_table({"gripper": [-0.5] * 7}, {"gripper": [2 / 3] * 7})
     assert table.splitlines()[2] == "| start: 0 in | -0.50 (2/3) |"
+    side = scenes.compare_table(
+        "longstick", {"tcc": [-1.0] + [0.0] * 6, "tcn": [-0.25] * 7}, [0.0] + [1.0] * 6
+    )
+    assert side.splitlines()[0] == "| longstick: scene (blocks in) | tcc | tcn |"
+    assert side.splitlines()[2] == "| start: 0 in (0/3) | -1.00 | -0.25 |"
+    assert side.splitlines()[3] == "| 2 in, robot below them (3/3) | +0.00 | -0.25 |"
+    assert scenes.run_label(Path("sweeps/x/pretrain/tcn-holdout-longstick-9dd2cddd")) == (
+        "tcn-holdout-longstick"
+    )
+    assert scenes.run_label(Path("runs/quality/tcc-holdout-mediumstick")) == (
+        "tcc-holdout-mediumstick"
+    )
 
 
 def test_rl_per_seed_table_shows_each_run_at_even_steps_and_its_minutes(tmp_path):
