@@ -157,13 +157,16 @@ def main() -> None:
     if args.videos and not paths:
         raise SystemExit(f"error: no video matches {args.videos}")
     compared: dict[str, list[float]] = {}
+    rendered: dict[int, dict[str, tuple[list[np.ndarray], list[float]]]] = {}  # by size
     for k, run in enumerate(args.run):
         reward = load_reward(run)
         size = reward.render_size or 384
         size = size if isinstance(size, int) else size[0]
+        if size not in rendered:  # runs of one resolution score the same renders
+            rendered[size] = {body: render_scenes(body, size) for body in EMBODIMENTS}
         rewards, scores, rows = {}, {}, []
         for body in EMBODIMENTS:
-            frames, scores[body] = render_scenes(body, size)
+            frames, scores[body] = rendered[size][body]
             rewards[body] = [float(v) for v in reward(np.stack(frames))]
             rows.append(np.concatenate(frames, axis=1))
         print(f"learned reward of {run} (0 = the goal embedding; blocks in the goal):\n")

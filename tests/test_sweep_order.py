@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.errors import XirlError
 from xirl_core.sweep import build_plan, load_grid
-from xirl_core.sweep.backends import LocalBackend
+from xirl_core.sweep.backends import local_slots
 from xirl_core.sweep.grid import Resources
 from xirl_core.sweep.runner import run_sweep
 
@@ -35,7 +35,7 @@ class RecordingBackend:
         return self.jobs
 
     def slots(self, resources) -> int:
-        return LocalBackend.slots(self, resources)  # the local backend's rule
+        return local_slots(resources, self.jobs)  # the local backend's rule
 
     def submit(self, task, resources):
         self.beside[task["id"]] = set(self.queue)
@@ -119,9 +119,7 @@ def test_only_a_pattern_that_matches_nothing_is_one_error_line(tmp_path):
 
 
 def test_a_cell_takes_its_stages_cpus_in_local_slots(tmp_path):
-    slots = [
-        LocalBackend.slots(RecordingBackend(jobs=4), Resources(cpus=c)) for c in (0, 1, 1.5, 9)
-    ]
+    slots = [local_slots(Resources(cpus=c), jobs=4) for c in (0, 1, 1.5, 9)]
     assert slots == [1, 1, 2, 4]  # rounded up, at least one, at most --jobs
     grid = yaml.safe_load(TINY.read_text())
     grid["stages"]["collect"]["resources"] = {"cpus": 2}

@@ -50,6 +50,12 @@ class Backend(Protocol):
         ``abandon`` (the driver interrupted), at once."""
 
 
+def local_slots(resources: Resources, jobs: int) -> int:
+    """The local backend's slots for a cell: its CPUs rounded up, at least 1, at most
+    ``jobs``."""
+    return min(jobs, max(1, math.ceil(resources.cpus)))
+
+
 def _failed(task_id: str, error: str) -> Result:
     return {"id": task_id, "status": "failed", "seconds": None, "error": error}
 
@@ -66,7 +72,7 @@ class LocalBackend:
         return self.jobs
 
     def slots(self, resources: Resources) -> int:
-        return min(self.jobs, max(1, math.ceil(resources.cpus)))
+        return local_slots(resources, self.jobs)
 
     def submit(self, task: dict[str, Any], resources: Resources) -> Future:
         future = self.pool.submit(execute_cell, task)
