@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.errors import RunError
-from xirl_core.sweep import build_plan, load_grid, write_plan, write_report
+from xirl_core.sweep import build_plan, load_grid, read_plan, write_plan, write_report
 
 GRID = {
     "name": "hand-made",
@@ -69,6 +69,8 @@ def sweep_dir(tmp_path):
             (plan.out / cell.path / "metrics.jsonl").write_text(
                 "".join(json.dumps(r) + "\n" for r in records)
             )
+            (plan.out / cell.record).parent.mkdir(parents=True, exist_ok=True)
+            (plan.out / cell.record).write_text(json.dumps({"id": cell.id, "status": "done"}))
     return plan.out
 
 
@@ -110,6 +112,17 @@ def test_report_tables_and_figures(sweep_dir, tmp_path):
         markdown
     )
     assert "![learning curves](curves.png)" in markdown
+
+
+def test_report_gives_no_tau_for_a_pretraining_still_running(sweep_dir, tmp_path):
+    plan = read_plan(sweep_dir)
+    for cell in plan.of_stage("pretrain"):
+        if cell.axes["embodiment"] == "gripper":
+            (plan.out / cell.record).unlink()  # its metrics stay: a run in progress
+    write_report(sweep_dir, tmp_path / "r")
+    rows = rows_of(tmp_path / "r" / "results.csv")
+    assert rows[("gripper", "tcc")]["kendall_tau"] == ""
+    assert float(rows[("longstick", "tcc")]["kendall_tau"]) == 0.75
 
 
 def test_report_refuses_a_sweep_without_results(sweep_dir, tmp_path):

@@ -11,9 +11,10 @@ From the sweep's plan (``sweep.json``) and its RL runs' ``metrics.jsonl``
   evaluation), the first step at which the mean success reaches 50% and 80% ("not
   reached" otherwise), and the encoder's Kendall's tau: in the cross setting the
   held-out body's videos against the other bodies' (``kendall_tau`` of ``cross`` in
-  the eval-alignment cell's JSON, else the pretraining's last
+  the eval-alignment cell's JSON, else the finished pretraining's last
   ``valid/tau_cross/{emb}``), in the same setting among the body's own videos
-  (``within``, else ``valid/tau/{emb}``).
+  (``within``, else ``valid/tau/{emb}``). A pretraining still running has no tau in
+  the table: its last validation is not the encoder the RL runs will use.
 
 A line is an algorithm, with its preset and variant when the grid has several. Runs
 with no evaluation yet are left out (the table says how many seeds it averages), so a
@@ -33,6 +34,7 @@ from typing import Any
 
 from xirl_core.errors import RunError, XirlError
 from xirl_core.io import atomic_write_bytes, read_jsonl
+from xirl_core.sweep.cells import read_record
 from xirl_core.sweep.plan import Cell, Plan, read_plan
 
 THRESHOLDS: tuple[float, ...] = (0.5, 0.8)
@@ -210,7 +212,7 @@ def _encoder_tau(plan: Plan, cell: Cell, emb: str, setting: str) -> float | None
             if value is not None:
                 return float(value)
     encoder = plan.by_id.get(goal.deps[0]) if goal.deps else None
-    if encoder is None:
+    if encoder is None or (read_record(plan.abs(encoder.record)) or {}).get("status") != "done":
         return None
     key = f"valid/tau_cross/{emb}" if setting == "cross" else f"valid/tau/{emb}"
     taus = [r[key] for r in read_jsonl(plan.abs(encoder.path) / "metrics.jsonl") if key in r]
