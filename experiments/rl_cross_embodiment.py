@@ -29,6 +29,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from xirl_core.viz.learning_curves import seed_curve  # noqa: E402
+
 XIRL = str(Path(sys.executable).with_name("xirl"))
 # reward name -> (pretraining run under --pretrained, or None for the env reward; the
 # weight of the sparse env reward added to the learned one)
@@ -131,13 +133,11 @@ def report(args: argparse.Namespace) -> str:
         if not per_seed:
             lines.append(f"| {reward} | 0 | | not run | | |")
             continue
-        # the steps every seed was evaluated at (runs may differ in cadence)
-        by_step = [dict(c) for c in per_seed]
-        steps = np.array(sorted(set.intersection(*(set(d) for d in by_step))))
+        curve = seed_curve(reward, per_seed)  # the steps every seed was evaluated at
+        steps, values = curve.steps, curve.success
         if not len(steps):
             lines.append(f"| {reward} | {len(per_seed)} | | no step common to all seeds | | |")
             continue
-        values = np.array([[d[s] for s in steps] for d in by_step])
         mean, std = values.mean(axis=0), values.std(axis=0)
         ax.plot(steps, mean, label=f"{reward} ({len(per_seed)} seeds)")
         ax.fill_between(steps, mean - std, mean + std, alpha=0.2)

@@ -36,6 +36,22 @@ def test_seeds_of_one_setting_become_one_curve(tmp_path):
     assert out.stat().st_size > 1000 and f"wrote {out}" in result.stdout
 
 
+def test_seeds_evaluated_at_different_cadences_are_matched_by_step(tmp_path):
+    fast = fake_run(tmp_path / "tcc-longstick-s0", [0.1, 0.2, 0.3, 0.4, 0.5, 0.6])  # every 5k
+    slow = fake_run(tmp_path / "tcc-longstick-s1", [0.0, 0.8], every=10000)
+    (curve,) = group_curves([fast, slow])
+    assert curve.steps.tolist() == [10000, 20000]
+    assert curve.success.tolist() == [[0.2, 0.4], [0.0, 0.8]]
+    apart = fake_run(tmp_path / "env-longstick-s0", [0.5], every=7000)
+    other = fake_run(tmp_path / "env-longstick-s1", [0.5], every=3000)
+    result = CliRunner().invoke(
+        app, ["visualize", "curves", str(apart), str(other), "-o", str(tmp_path / "c.png")]
+    )
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "share no evaluation step" in errors[0]
+    assert not (tmp_path / "c.png").exists()
+
+
 def test_runs_without_evaluations_are_refused(tmp_path):
     empty = fake_run(tmp_path / "x-s0", [])
     for run, message in [(empty, "has no evaluation yet"), (tmp_path / "nope", "not an RL run")]:

@@ -2,10 +2,10 @@
 
 Runs given together are grouped by name with the seed suffix (``-s0``, ``-s1``...)
 removed, so the seeds of one setting become one line (their mean) with a band (their
-standard deviation), as the paper plots its curves; a group's line stops at the last
-evaluation every one of its seeds has reached. ``plot_curve_panels`` draws curves
-grouped by the caller (``xirl report``: one panel per embodiment, one line per
-algorithm).
+standard deviation), as the paper plots its curves; a group's line has the evaluation
+steps all of its seeds share, so it stops at the last one every seed has reached.
+``plot_curve_panels`` draws curves grouped by the caller (``xirl report``: one panel
+per embodiment, one line per algorithm).
 """
 
 from __future__ import annotations
@@ -50,12 +50,15 @@ def eval_points(run: Path) -> list[tuple[int, float]]:
 
 
 def seed_curve(label: str, seeds: Sequence[Sequence[tuple[int, float]]]) -> Curve:
-    """One setting's curve from each seed's (step, success) points, cut at the last
-    evaluation every seed has reached."""
-    n = min(len(points) for points in seeds)
-    steps = np.array([s for s, _ in seeds[0][:n]])
-    success = np.array([[v for _, v in points[:n]] for points in seeds])
-    return Curve(label, steps, success)
+    """One setting's curve at the steps every seed was evaluated at: seeds may differ
+    in cadence (``eval_every``) or in how far they have got, and pairing them by
+    position would put one seed's 50k beside another's 100k. Empty when they share no
+    step."""
+    by_step = [dict(points) for points in seeds]
+    common = set.intersection(*(set(d) for d in by_step)) if by_step else set()
+    steps = np.array(sorted(common), dtype=np.int64)
+    success = np.array([[d[s] for s in steps] for d in by_step], dtype=np.float64)
+    return Curve(label, steps, success.reshape(len(by_step), len(steps)))
 
 
 def group_curves(runs: Sequence[Path]) -> list[Curve]:
@@ -104,6 +107,9 @@ def plot_learning_curves(runs: Sequence[Path], out: Path, title: str | None = No
         raise RunError("no run given: name at least one RL run folder")
     check_figure_path(out)
     curves = group_curves(runs)
+    for curve in curves:
+        if not len(curve.steps):
+            raise RunError(f"the seeds of {curve.label} share no evaluation step")
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     draw_curves(ax, curves, title or "learning curves")
     ax.set_ylabel("eval success (fraction of debris in the goal)")
