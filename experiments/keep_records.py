@@ -9,15 +9,22 @@ videos or frames). ``rl_cross_embodiment.py --report --out DEST`` and ``xirl rep
 DEST`` then work from the copy as from the original.
 
     python experiments/keep_records.py runs/rl-science docs/records/rl-science
-    python experiments/keep_records.py sweeps/cpu-full docs/records/cpu-full
+    python experiments/keep_records.py sweeps/cpu-full docs/records/cpu-full --done-only
+
+``--done-only`` (a sweep folder only) leaves out the records of cells that are not done
+yet: a live sweep's RL run copied half way would draw as a short curve among whole ones
+in a committed figure. Without it a running cell's records are copied too, so that a
+machine lost mid-run loses little.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from xirl_core.io import atomic_write_bytes
+from xirl_core.sweep.cells import read_record
 
 RECORD_SUFFIXES = frozenset({".json", ".jsonl", ".yaml", ".md", ".csv"})
 # checkpoints, videos and logs of runs; a dataset's split folders (a sweep's collect
@@ -40,12 +47,32 @@ def records_under(source: Path) -> list[Path]:
     return sorted(found)
 
 
-def keep_records(source: Path, dest: Path) -> list[Path]:
+def unfinished_cells(sweep: Path) -> list[Path]:
+    """The folders and records, relative to ``sweep``, of its cells without a done record
+    (running, interrupted, failed or not started), read from the plan it wrote."""
+    plan = sweep / "sweep.json"
+    try:
+        cells = json.loads(plan.read_text(encoding="utf-8"))["cells"]
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise ValueError(f"{sweep} is not a sweep folder (no readable {plan.name})") from exc
+    unfinished = []
+    for cell in cells:
+        record = Path("cells") / f"{cell['id']}.json"
+        if (read_record(sweep / record) or {}).get("status") != "done":
+            unfinished += [Path(cell["path"]), record]
+    return unfinished
+
+
+def keep_records(source: Path, dest: Path, done_only: bool = False) -> list[Path]:
     """Copy the records of ``source`` to ``dest`` (each file renamed into place whole);
     returns the relative paths copied. A record that is being written (a run's
-    ``metrics.jsonl``) is copied as it is now; copying again later brings it up to date."""
+    ``metrics.jsonl``) is copied as it is now; copying again later brings it up to date.
+    ``done_only``: ``source`` is a sweep, and its unfinished cells' records are left out."""
+    skipped = unfinished_cells(source) if done_only else []
     copied = []
     for rel in records_under(source):
+        if any(rel.is_relative_to(folder) for folder in skipped):
+            continue
         data = (source / rel).read_bytes()
         target = dest / rel
         if target.is_file() and target.read_bytes() == data:
@@ -60,10 +87,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("source", type=Path)
     parser.add_argument("dest", type=Path)
+    parser.add_argument(
+        "--done-only", action="store_true", help="a sweep's done cells only (see above)"
+    )
     args = parser.parse_args()
     if not args.source.is_dir():
         parser.error(f"{args.source} is not a folder")
-    copied = keep_records(args.source, args.dest)
+    try:
+        copied = keep_records(args.source, args.dest, args.done_only)
+    except ValueError as exc:
+        parser.error(str(exc))
     total = sum((args.dest / rel).stat().st_size for rel in copied)
     print(f"copied {len(copied)} record files ({total / 1024:.0f} kB) to {args.dest}")
 

@@ -154,3 +154,26 @@ def test_keep_records_copies_the_text_records_only_and_the_report_reads_the_copy
     assert keep.keep_records(src, dest) == [Path("tcc-longstick-s0/metrics.jsonl")]
     table = rl.report(argparse.Namespace(out=dest, embodiment="longstick"))
     assert "| tcc" in table and "10,000" in table
+
+
+def test_keep_records_done_only_leaves_out_the_cells_of_a_sweep_not_done_yet(tmp_path):
+    keep = load("keep_records")
+    src, dest = tmp_path / "sweep", tmp_path / "kept"
+    cells = [{"id": "a" * 64, "path": "rl/env-gripper-s0-aaaaaaaa"},
+             {"id": "b" * 64, "path": "rl/env-gripper-s1-bbbbbbbb"},
+             {"id": "c" * 64, "path": "rl/env-gripper-s2-cccccccc"}]  # fmt: skip
+    (src / "cells").mkdir(parents=True)
+    (src / "sweep.json").write_text(json.dumps({"format": 1, "cells": cells}))
+    (src / "cells" / f"{'a' * 64}.json").write_text(json.dumps({"status": "done"}))
+    (src / "cells" / f"{'c' * 64}.json").write_text(json.dumps({"status": "failed"}))
+    for cell in cells:
+        write_lines(src / cell["path"] / "metrics.jsonl", [{"step": 5000}])
+    assert keep.keep_records(src, dest, done_only=True) == [
+        Path(f"cells/{'a' * 64}.json"),
+        Path("rl/env-gripper-s0-aaaaaaaa/metrics.jsonl"),
+        Path("sweep.json"),
+    ]
+    assert len(keep.keep_records(src, tmp_path / "all")) == 6  # + the other two, c's record
+    (src / "sweep.json").unlink()
+    with pytest.raises(ValueError, match="not a sweep folder"):
+        keep.keep_records(src, dest, done_only=True)
