@@ -83,8 +83,10 @@ def test_report_tables_and_figures(sweep_dir, tmp_path):
     out = tmp_path / "report"
     result = CliRunner().invoke(app, ["report", str(sweep_dir), "-o", str(out)])
     assert result.exit_code == 0, result.output
-    for name in ("curves.png", "curves.pdf", "results.md", "results.csv"):
+    for name in ("curves.png", "curves.pdf", "results.md", "results.csv", "per_seed.md",
+                 "per_seed.csv"):  # fmt: skip
         assert (out / name).stat().st_size > 200 and f"wrote {out / name}" in result.stdout
+    assert "| tcc s0 |" not in result.stdout  # the results table only
     rows = rows_of(out / "results.csv")
     assert list(rows) == [("longstick", "tcc"), ("longstick", "env"), ("gripper", "tcc"),
                           ("gripper", "env")]  # fmt: skip
@@ -112,6 +114,33 @@ def test_report_tables_and_figures(sweep_dir, tmp_path):
         markdown
     )
     assert "![learning curves](curves.png)" in markdown
+
+
+def test_report_per_seed_tables_hold_every_run_and_its_own_steps(sweep_dir, tmp_path):
+    write_report(sweep_dir, tmp_path / "r")
+    markdown = (tmp_path / "r" / "per_seed.md").read_text()
+    assert "## longstick" in markdown and "## gripper" in markdown
+    assert "| run | 5k | 10k | 15k |" in markdown
+    assert "| tcc s1 | 0.40 | 0.80 | 1.00 |" in markdown
+    assert "| env s1 | 0.30 | 0.50 | - |" in markdown  # still running
+    assert "tcc s2" not in markdown.split("## gripper")[1]  # not started
+    with open(tmp_path / "r" / "per_seed.csv", newline="") as f:
+        lines = list(csv.DictReader(f))
+    assert len(lines) == 9 + 9 + 4 + 8  # every evaluation of every run
+    assert lines[3] == {"embodiment": "longstick", "algorithm": "tcc", "label": "tcc",
+                        "seed": "1", "step": "5000", "success": "0.4000"}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("evaluations", "expected"),
+    [(3, [1, 2, 3]), (10, list(range(1, 11))), (15, [1, 3, 5, 7, 9, 11, 13, 15]),
+     (100, list(range(10, 101, 10)))],
+)  # fmt: skip
+def test_per_seed_columns_are_at_most_ten_even_steps_ending_at_the_last(evaluations, expected):
+    from xirl_core.sweep.report import _columns
+
+    steps = [5000 * i for i in range(1, evaluations + 1)]
+    assert _columns(steps) == [5000 * i for i in expected]
 
 
 def test_report_gives_no_tau_for_a_pretraining_still_running(sweep_dir, tmp_path):

@@ -16,11 +16,11 @@ def report(
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder to write the report into.")],
 ) -> None:
-    """Learning curves (PNG, PDF) and a results table (Markdown, CSV) of a sweep.
+    """Learning curves (PNG, PDF) and results tables (Markdown, CSV) of a sweep.
 
     One panel per embodiment, one line per algorithm (mean and std over seeds); the
     table gives the final success, the steps to 50% and 80% success and the encoder's
-    Kendall's tau.
+    Kendall's tau; per_seed.md and per_seed.csv give every run's own success.
     """
     with user_errors():
         from xirl_core.sweep.report import write_report

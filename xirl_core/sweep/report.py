@@ -6,6 +6,9 @@ From the sweep's plan (``sweep.json``) and its RL runs' ``metrics.jsonl``
 - ``curves.png`` / ``curves.pdf``: one panel per embodiment (held out, in the cross
   setting), one line per algorithm: the mean over seeds with a band of their standard
   deviation, up to the last evaluation all its seeds have reached;
+- ``per_seed.md`` / ``per_seed.csv``: every RL run's own success, the spread the
+  band summarises: in Markdown one row per run at (at most) ten of its panel's
+  evaluation steps, the last included; in CSV every evaluation, one line each;
 - ``results.md`` / ``results.csv``: per embodiment and algorithm, the seeds with
   results, the final success (mean and std over seeds at that last common
   evaluation), the first step at which the mean success reaches 50% and 80% ("not
@@ -41,6 +44,8 @@ THRESHOLDS: tuple[float, ...] = (0.5, 0.8)
 NOT_REACHED = "not reached"
 FIGURES = ("curves.png", "curves.pdf")
 TABLES = ("results.md", "results.csv")
+PER_SEED = ("per_seed.md", "per_seed.csv")
+PER_SEED_COLUMNS = 10
 
 
 @dataclass(frozen=True)
@@ -57,6 +62,17 @@ class Row:
     final_std: float | None
     steps_to: dict[float, int | None]
     kendall_tau: float | None
+
+
+@dataclass(frozen=True)
+class SeedRun:
+    """One RL run's evaluations: a seed of a line of the table."""
+
+    embodiment: str
+    label: str
+    algorithm: str
+    seed: int
+    points: list[tuple[int, float]]
 
 
 def sweep_results(sweep_dir: Path) -> tuple[Plan, list[Row], dict[str, list[Any]]]:
@@ -92,6 +108,18 @@ def sweep_results(sweep_dir: Path) -> tuple[Plan, list[Row], dict[str, list[Any]
     return plan, rows, panels
 
 
+def seed_runs(plan: Plan) -> list[SeedRun]:
+    """Every RL run with an evaluation, in the table's order, then by seed."""
+    axes = (plan.grid if isinstance(plan.grid, dict) else plan.grid.to_dict()).get("axes", {})
+    runs = []
+    for (emb, label), (algo, cells) in _groups(plan, axes).items():
+        for cell in sorted(cells, key=lambda c: c.axes["seed"]):
+            points = _eval_points(plan, cell)
+            if points:
+                runs.append(SeedRun(emb, label, algo, int(cell.axes["seed"]), points))
+    return runs
+
+
 def write_report(sweep_dir: Path, out_dir: Path) -> list[Path]:
     """Write the figures and tables of the sweep in ``sweep_dir`` into ``out_dir``."""
     from xirl_core.viz.learning_curves import plot_curve_panels
@@ -110,7 +138,11 @@ def write_report(sweep_dir: Path, out_dir: Path) -> list[Path]:
     md, csv_path = (out_dir / t for t in TABLES)
     atomic_write_bytes(md, markdown_table(rows, name, grid.get("setting", "cross")).encode())
     atomic_write_bytes(csv_path, csv_table(rows).encode())
-    return [*written, md, csv_path]
+    runs = seed_runs(plan)
+    seed_md, seed_csv = (out_dir / t for t in PER_SEED)
+    atomic_write_bytes(seed_md, per_seed_markdown(runs, name).encode())
+    atomic_write_bytes(seed_csv, per_seed_csv(runs).encode())
+    return [*written, md, csv_path, seed_md, seed_csv]
 
 
 def markdown_table(rows: Sequence[Row], name: str, setting: str) -> str:
@@ -153,6 +185,36 @@ def csv_table(rows: Sequence[Row]) -> str:
              _num(r.final_mean), _num(r.final_std),
              *(_reach_text(r, t, md=False) for t in THRESHOLDS), _num(r.kendall_tau)]
         )  # fmt: skip
+    return buf.getvalue()
+
+
+def per_seed_markdown(runs: Sequence[SeedRun], name: str) -> str:
+    lines = [
+        f"# {name}: success per seed",
+        "",
+        "Each RL run's evaluation success; '-': the run has not reached that step.",
+    ]
+    for emb in dict.fromkeys(r.embodiment for r in runs):
+        panel = [r for r in runs if r.embodiment == emb]
+        steps = _columns(sorted({s for r in panel for s, _ in r.points}))
+        lines += ["", f"## {emb}", "",
+                  "| run | " + " | ".join(_step_text(s) for s in steps) + " |",
+                  "|---|" + "---|" * len(steps)]  # fmt: skip
+        for run in panel:
+            success = dict(run.points)
+            values = [f"{success[s]:.2f}" if s in success else "-" for s in steps]
+            lines.append(f"| {run.label} s{run.seed} | " + " | ".join(values) + " |")
+    return "\n".join([*lines, ""])
+
+
+def per_seed_csv(runs: Sequence[SeedRun]) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["embodiment", "algorithm", "label", "seed", "step", "success"])
+    for run in runs:
+        for step, success in run.points:
+            writer.writerow([run.embodiment, run.algorithm, run.label, run.seed, step,
+                             f"{success:.4f}"])  # fmt: skip
     return buf.getvalue()
 
 
@@ -232,3 +294,13 @@ def _num(value: float | int | None) -> str:
     if value is None:
         return ""
     return str(value) if isinstance(value, int) else f"{value:.4f}"
+
+
+def _columns(steps: list[int]) -> list[int]:
+    """At most PER_SEED_COLUMNS of the evaluation steps, evenly, ending at the last."""
+    every = -(-len(steps) // PER_SEED_COLUMNS)
+    return steps[len(steps) - 1 :: -every][::-1]
+
+
+def _step_text(step: int) -> str:
+    return f"{step // 1000}k" if step % 1000 == 0 else f"{step:,}"
