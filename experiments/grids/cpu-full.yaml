@@ -7,9 +7,10 @@
 # 5 algorithms x 4 bodies = 20 pretrainings; 6 rewards x 4 bodies x 3 seeds = 72 RL
 # runs. On 2 cores, two cells side by side: a pretraining 10-20 minutes, an RL run 10
 # (longstick) to 70 (gripper, shortstick) minutes on the faster of the machines of
-# docs/results.md, twice that on the slowest (a shortstick run 2 h 15 min): days, so it
-# runs resumably over sessions. cpu-baselines.yaml is its longstick + mediumstick part (same cell IDs:
-# run it into the same folder and this grid skips what it finished).
+# docs/results.md, twice that on the slowest (a shortstick run 2 h 10 min): days, so
+# it runs resumably over sessions. cpu-baselines.yaml is its longstick + mediumstick
+# part (same cell IDs: run it into the same folder and this grid skips what it
+# finished).
 #
 #   xirl sweep experiments/grids/cpu-full.yaml --dry-run
 #   xirl sweep experiments/grids/cpu-full.yaml -o sweeps/cpu-full
