@@ -130,9 +130,11 @@ def test_a_cell_takes_its_stages_cpus_in_local_slots(tmp_path):
     assert run_sweep(plan, backend).ok
     collect = plan.of_stage("collect")[0].id
     order = backend.started
-    # env's two RL cells fill both slots first; collect, needing both, waits for both to
-    # finish, and nothing starts beside it
-    assert order.index(collect) == 2 and backend.beside[collect] == set()
-    assert collect not in backend.beside[order[3]]
+    # collect needs both slots: with nothing running it goes first, before env's two RL
+    # cells (which need nothing and would else take the slots first), and nothing starts
+    # beside it
+    assert order.index(collect) == 0 and backend.beside[collect] == set()
+    assert collect not in backend.beside[order[1]]
+    assert [plan.by_id[i].stage for i in order[1:3]] == ["train-rl", "train-rl"]
     # with one-slot stages, two cells run side by side
     assert any(len(running) == 1 for running in backend.beside.values())

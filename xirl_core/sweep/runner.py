@@ -8,7 +8,10 @@ pretrain, plan order within a stage): a grid that takes days then finishes whole
 chains, an encoder and its RL seeds, one after another, so a report made in the
 middle of it has complete rows rather than every encoder and no learning curve; a
 ready cell that needs more slots than are free waits for them, and the cells after it
-in that order wait behind it (else a stream of one-slot cells could starve it). A
+in that order wait behind it (else a stream of one-slot cells could starve it). While
+nothing runs, the widest ready cells go first: an idle backend is the one moment a cell
+needing every slot surely fits, and a one-slot RL cell started before a two-slot collect
+would make the collect, and all that needs its data, wait for the RL cell's whole run. A
 failed cell does not stop the sweep: the cells depending on it, directly or not, are
 skipped and reported as such, and everything else runs. ``on_event`` hears of every
 cell that starts, finishes, fails or is skipped, in the driver process, so a CLI can
@@ -103,7 +106,10 @@ def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> Swe
     capacity = backend.capacity()
     while pending or running:
         waiting = False  # a ready cell found too few free slots: the rest wait behind it
-        for cell in sorted(pending, key=_latest_stage_first):
+        order = sorted(pending, key=_latest_stage_first)
+        if not running:  # stable: latest stage first among cells of one width
+            order.sort(key=lambda c: -backend.slots(plan.grid.resources(c.stage)))  # type: ignore[union-attr]
+        for cell in order:
             failed_dep = next(
                 (d for d in cell.deps if result.outcomes.get(d) in ("failed", "skipped")),
                 None,
