@@ -11,7 +11,9 @@ networks, optimisers, temperature, replay buffer, counters and RNG states come b
 metrics written after the checkpoint are dropped and replayed. The episodes in
 progress at the checkpoint are not saved (their physics is not), so the resumed envs
 start fresh episodes from seeds derived from the step count: a resumed run is a
-faithful continuation, not a bit-identical replay. One process at a time trains in a
+faithful continuation, not a bit-identical replay. A SIGINT or SIGTERM stops the run
+after the step it came in, with a checkpoint there (``xirl_core.stop_requests``), so an
+interruption loses nothing. One process at a time trains in a
 folder: ``train_sac`` holds its lock (``xirl_core.folder_lock``) from writing
 config.yaml to the end, and a second one is refused before it writes anything.
 """
@@ -49,6 +51,7 @@ from xirl_core.rl.run_folder import (
 )
 from xirl_core.rl.sac import SAC
 from xirl_core.rl.seeding import derive_seed, learner_rng
+from xirl_core.stop_requests import StopRequest, stop_requests
 
 # Evaluation episodes run side by side on at most this many envs (one forward pass
 # per step); 64 holds the paper's 50 in one round.
@@ -271,6 +274,19 @@ class _Run:
         collector = Collector(self.train_envs, self.reward)
         collector.reset([derive_seed(c.seed, "train_env", i, p.env_steps) for i in range(n)])
         interval = _Interval()
+        with stop_requests() as stop:
+            self._steps(collector, interval, stop)
+        if self._train_logged_at != p.env_steps:  # the final records
+            self.log_train(interval)
+        if p.last_eval != p.env_steps:
+            self.evaluate()
+        if self._saved_at != p.env_steps:
+            self.checkpoint()
+
+    def _steps(self, collector: Collector, interval: _Interval, stop: StopRequest) -> None:
+        """Step to ``config.steps``; a SIGINT or SIGTERM stops it after the step it
+        came in, with a checkpoint there (``xirl_core.stop_requests``)."""
+        c, p, n = self.config, self.progress, self.config.num_envs
         while p.env_steps < c.steps:
             if p.env_steps < c.seed_steps:
                 actions = self.rng.uniform(-1.0, 1.0, (n, self.action_dim)).astype(np.float32)
@@ -296,12 +312,10 @@ class _Run:
                 self.evaluate()
             if _crossed(before, p.env_steps, c.checkpoint_every):
                 self.checkpoint()
-        if self._train_logged_at != p.env_steps:  # the final records
-            self.log_train(interval)
-        if p.last_eval != p.env_steps:
-            self.evaluate()
-        if self._saved_at != p.env_steps:
-            self.checkpoint()
+            if stop.requested and p.env_steps < c.steps:  # else ``train`` ends the run
+                if self._saved_at != p.env_steps:
+                    self.checkpoint()
+                stop.stop()
 
 
 def train_sac(

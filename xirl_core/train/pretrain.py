@@ -21,6 +21,8 @@ weights that are not there stop it before anything is written.
 Calling ``pretrain`` again on the same folder resumes from its checkpoint, with the
 model, the optimiser and every random generator restored, so the result is the one an
 uninterrupted run gives; metrics logged after that checkpoint are dropped and redone.
+A SIGINT or SIGTERM stops the loop after the iteration it came in, with a checkpoint
+there (``xirl_core.stop_requests``), so an interrupted run loses no iteration.
 A folder holding a run with other settings is refused (``max_iters``, the device and
 the logging cadence may change; ``RESUMABLE_FIELDS``).
 
@@ -66,6 +68,7 @@ from xirl_core.errors import DatasetError, RunError
 from xirl_core.folder_lock import check_unlocked, folder_lock, has_entries
 from xirl_core.models.precision import FastEncoder, resolve_precision
 from xirl_core.models.resnet import find_imagenet_checkpoint
+from xirl_core.stop_requests import StopRequest, stop_requests
 from xirl_core.train import run_folder as rf
 from xirl_core.train.batches import BatchSource
 from xirl_core.train.factory import (
@@ -353,7 +356,8 @@ class _Trainer:
         if self.iteration == 0 and self.validator.active:
             self._log_evaluation()
         if self.source is not None and not self.stopping.stopped:
-            self._loop(self.source)
+            with stop_requests() as stop:
+                self._loop(self.source, stop)
         if self.iteration > self.start or not self.resumed:  # else its bytes stay as they are
             self._save()
         if self.stopping.stopped:
@@ -367,7 +371,7 @@ class _Trainer:
         if self.board is not None:
             self.board.close()
 
-    def _loop(self, source: BatchSource) -> None:
+    def _loop(self, source: BatchSource, stop: StopRequest) -> None:
         train = self.config.train
         losses: list[float] = []
         frames: list[int] = []
@@ -412,8 +416,11 @@ class _Trainer:
             if self.validator.active and (self.iteration % train.eval_every == 0 or last):
                 self._log_evaluation()
                 self._train_mode()
-            if self.iteration % train.checkpoint_every == 0 and not (last or self.stopping.stopped):
+            ends = last or self.stopping.stopped  # then ``run`` saves, after the loop
+            if not ends and (self.iteration % train.checkpoint_every == 0 or stop.requested):
                 self._save()
+            if not ends and stop.requested:
+                stop.stop()
             tick = time.perf_counter()  # logging, evaluation and saving are not timed
 
     def _train_mode(self) -> None:
