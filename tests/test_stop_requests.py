@@ -20,7 +20,16 @@ from xirl_core.train import pretrain
 from xirl_core.train import run_folder as rf
 
 
-def test_the_first_signal_is_deferred_and_the_same_one_again_interrupts():
+@pytest.fixture
+def sigint_default():
+    """Python's own SIGINT handler, whatever the suite was started with (a background
+    job's shell ignores SIGINT, and then so does stop_requests)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_the_first_signal_is_deferred_and_the_same_one_again_interrupts(sigint_default):
     before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
     with stop_requests() as stop:
         assert not stop.requested
