@@ -75,6 +75,27 @@ def test_ready_cells_of_later_stages_start_first(tmp_path):
     assert tcc_stages == ["pretrain", "embed-goal", "train-rl", "train-rl", "eval-alignment"]
 
 
+def test_interrupted_cells_resume_before_untouched_ones_of_their_stage(tmp_path):
+    plan, _ = plan_of(tmp_path, ["env"])
+    seeds = [c for c in plan if c.stage == "train-rl"]
+    assert [c.name for c in seeds] == ["env-longstick-s0", "env-longstick-s1"]
+    backend = RecordingBackend(jobs=1)
+    assert run_sweep(plan, backend).ok
+    rl = {c.id for c in seeds}
+    # plan order while nothing began
+    assert [i for i in backend.started if i in rl] == [seeds[0].id, seeds[1].id]
+    (tmp_path / "again").mkdir()
+    fresh, _ = plan_of(tmp_path / "again", ["env"])
+    assert [c.id for c in fresh if c.stage == "train-rl"] == [c.id for c in seeds]
+    later = fresh.abs(seeds[1].path)
+    later.mkdir(parents=True)
+    (later / "config.yaml").write_text("{}\n")  # what an RL run writes first: it began
+    assert fresh.status()[seeds[1].id] == "partial"
+    backend = RecordingBackend(jobs=1)
+    assert run_sweep(fresh, backend).ok
+    assert [i for i in backend.started if i in rl] == [seeds[1].id, seeds[0].id]
+
+
 def plan_of(tmp_path, algorithms):
     grid = yaml.safe_load(TINY.read_text())
     grid["axes"]["algorithms"] = algorithms

@@ -4,9 +4,12 @@ Cells already done (``Plan.status``) are skipped; the others start as soon as ev
 cell they depend on is done, up to the backend's capacity (in slots: a cell takes
 ``backend.slots`` of its stage's resources). Of the cells ready at once, the latest
 stage goes first (train-rl before eval-alignment before embed-goal before
-pretrain, plan order within a stage): a grid that takes days then finishes whole
+pretrain; within a stage the interrupted cells, which left checkpoints, before the
+untouched ones, else plan order): a grid that takes days then finishes whole
 chains, an encoder and its RL seeds, one after another, so a report made in the
-middle of it has complete rows rather than every encoder and no learning curve; a
+middle of it has complete rows rather than every encoder and no learning curve, and
+a sweep restarted with more cells finishes the runs it had half done before it
+begins new ones (rather than leaving a half-done run waiting a whole run's time); a
 ready cell that needs more slots than are free waits for them, and the cells after it
 in that order wait behind it (else a stream of one-slot cells could starve it). While
 nothing runs, the widest ready cells go first: an idle backend is the one moment a cell
@@ -97,16 +100,22 @@ def run_sweep(
 
 def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> SweepResult:
     result = SweepResult(plan)
-    for cell_id, status in plan.status().items():
+    statuses = plan.status()
+    for cell_id, status in statuses.items():
         if status == "done":
             result.outcomes[cell_id] = "done before"
     pending = [c for c in plan if c.id not in result.outcomes]
+    interrupted = {cell_id for cell_id, status in statuses.items() if status == "partial"}
+
+    def first(cell: Cell) -> tuple[int, bool]:
+        return -STAGE_NAMES.index(cell.stage), cell.id not in interrupted
+
     running: dict[Any, Cell] = {}
     taken: dict[Any, int] = {}  # handle -> the slots its cell holds
     capacity = backend.capacity()
     while pending or running:
         waiting = False  # a ready cell found too few free slots: the rest wait behind it
-        order = sorted(pending, key=_latest_stage_first)
+        order = sorted(pending, key=first)
         if not running:  # stable: latest stage first among cells of one width
             order.sort(key=lambda c: -backend.slots(plan.grid.resources(c.stage)))  # type: ignore[union-attr]
         for cell in order:
@@ -153,7 +162,3 @@ def _run(plan: Plan, backend: Backend, emit: Callable[[CellEvent], None]) -> Swe
                 result.errors[cell.id] = outcome.get("error") or "failed"
                 emit(CellEvent("failed", cell, seconds, result.errors[cell.id], log))
     return result
-
-
-def _latest_stage_first(cell: Cell) -> int:
-    return -STAGE_NAMES.index(cell.stage)
