@@ -8,6 +8,7 @@ codec, as ``xirl collect`` writes PNG demos, with ``rewards.npy`` and ``states.n
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,16 @@ TINY_PRETRAIN = [
     "train.eval_batches=1",
     "train.num_threads=1",
 ]
+
+
+def wait_for(predicate, seconds: float) -> bool:
+    """Poll ``predicate`` until it holds (True) or ``seconds`` pass (False)."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.2)
+    return False
 
 
 def tiny_pretrain_args(image_size: int, *extra: str) -> list[str]:

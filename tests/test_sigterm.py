@@ -9,11 +9,10 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import yaml
-from conftest import tiny_pretrain_args
+from conftest import tiny_pretrain_args, wait_for
 
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.sweep import build_plan, load_grid
@@ -33,15 +32,6 @@ def long_pretraining_grid(tmp_path: Path) -> Path:
     path = tmp_path / "long.yaml"
     path.write_text(yaml.safe_dump(grid))
     return path
-
-
-def wait_for(predicate, seconds: float) -> bool:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.2)
-    return False
 
 
 def alive(pid: int) -> bool:

@@ -8,7 +8,10 @@ the order (dependencies first) and what to skip is ``runner.run_sweep``'s busine
   pymunk, OpenCV and torch hold native state a fork would copy mid-use); a cell takes
   its stage's ``resources.cpus`` slots (rounded up, at least 1, at most ``jobs``), so a
   collect with 2 workers does not run beside a pretraining on 2 cores; a worker runs
-  one cell at a time and is reused for the next.
+  one cell at a time and is reused for the next. Stopped (``close(abandon=True)``),
+  the driver sends each worker SIGTERM: a running cell stops at its next step with a
+  checkpoint (``xirl_core.stop_requests``), an idle worker ignores it, and every worker
+  then exits; one still running after ``STOP_GRACE_S`` is killed.
 - ``ray``: one Ray task per cell with the stage's ``resources`` (CPUs, GPUs), on the
   cluster at ``address`` or, without one, on the instance this process is attached to
   or a local one it starts. The sweep folder must be on storage every node sees.
@@ -19,6 +22,8 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import signal
+import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, Protocol
@@ -28,6 +33,9 @@ from xirl_core.sweep.cells import execute_cell
 from xirl_core.sweep.grid import Resources
 
 Result = dict[str, Any]
+# How long a stopped driver waits for its running cells to checkpoint and return (a SAC
+# step and a save take seconds) before it kills their workers.
+STOP_GRACE_S = 120.0
 
 
 class Backend(Protocol):
@@ -60,12 +68,52 @@ def _failed(task_id: str, error: str) -> Result:
     return {"id": task_id, "status": "failed", "seconds": None, "error": error}
 
 
+# True in a local worker while it runs a cell (each worker is its own process).
+_cell_running = False
+
+
+def _on_stop_signal(signum: int, frame: object) -> None:
+    """A worker's SIGINT and SIGTERM: they interrupt a running cell, as by default, and
+    nothing else. An idle worker waits for its next task holding the task queue's lock;
+    killed there, it leaves the lock taken, and the next worker to finish a cell blocks
+    on it for ever, its driver with it (the pool, seeing a worker die, also signals the
+    others again, which cuts short the checkpoint a running cell was writing)."""
+    if _cell_running:
+        raise KeyboardInterrupt(f"stopped by {signal.Signals(signum).name}")
+
+
+def _init_worker() -> None:
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _on_stop_signal)
+
+
+def _work(run: Callable[[dict[str, Any]], Result], task: dict[str, Any]) -> Result:
+    """``run(task)`` in a worker; a stop signal makes the cell a failed one, so the worker
+    stays whole and exits when its pool shuts down."""
+    global _cell_running
+    _cell_running = True
+    try:
+        return run(task)
+    except KeyboardInterrupt as exc:
+        return _failed(task["id"], f"interrupted ({exc or 'a stop signal'})")
+    finally:
+        _cell_running = False
+
+
 class LocalBackend:
-    def __init__(self, jobs: int = 1) -> None:
+    """``run`` is what a worker does with a task: ``execute_cell`` (tests give a
+    stand-in)."""
+
+    def __init__(
+        self, jobs: int = 1, run: Callable[[dict[str, Any]], Result] = execute_cell
+    ) -> None:
         if jobs < 1:
             raise XirlError(f"--jobs must be at least 1, got {jobs}")
         self.jobs = jobs
-        self.pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"))
+        self.run = run
+        self.pool = ProcessPoolExecutor(
+            jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker
+        )
         self.ids: dict[Future, str] = {}
 
     def capacity(self) -> int | None:
@@ -75,7 +123,7 @@ class LocalBackend:
         return local_slots(resources, self.jobs)
 
     def submit(self, task: dict[str, Any], resources: Resources) -> Future:
-        future = self.pool.submit(execute_cell, task)
+        future = self.pool.submit(_work, self.run, task)
         self.ids[future] = task["id"]
         return future
 
@@ -93,16 +141,21 @@ class LocalBackend:
 
     def close(self, abandon: bool = False) -> None:
         if abandon:
-            # A driver stopped by SIGTERM (a scheduler's, a kill) leaves its workers running
-            # otherwise: a cell would go on training with no driver to record it, holding its
-            # folder against the rerun. Killed, it resumes from its last checkpoint.
-            # (Python 3.14 names this terminate_workers; older ones keep the processes here.)
-            terminate = getattr(self.pool, "terminate_workers", None)
-            if terminate is not None:
-                terminate()
-            else:
-                for process in list((self.pool._processes or {}).values()):
-                    process.terminate()
+            # A driver stopped by SIGTERM (a scheduler's, a kill) would otherwise leave
+            # its workers training with no driver to record them, holding their folders
+            # against the rerun. The pool keeps no public list of its processes.
+            processes = list((self.pool._processes or {}).values())
+            for process in processes:
+                process.terminate()
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            deadline = time.monotonic() + STOP_GRACE_S
+            try:
+                for process in processes:
+                    process.join(max(0.0, deadline - time.monotonic()))
+            finally:  # past the grace, or interrupted again: at once
+                for process in processes:
+                    if process.is_alive():
+                        process.kill()
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
