@@ -4,6 +4,7 @@ refusals, and the untrained control."""
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 import time
@@ -24,6 +25,7 @@ from xirl_core.train.batches import BatchSource, fixed_batches
 from xirl_core.train.factory import build_algorithm, build_augment, build_encoder
 
 CPU = torch.device("cpu")
+TIMING = ("time_s", "train/s_per_iter", "train/data_share")  # differ run to run
 
 
 def tiny_config(root, **train) -> PretrainConfig:
@@ -220,6 +222,26 @@ def test_a_resumed_run_ends_where_an_uninterrupted_one_does(tiny_dataset, tmp_pa
     iters = [r["iter"] for r in rf.read_metrics(part) if "train/loss" in r]
     assert iters == sorted(set(iters)) and iters[-1] == 8
     assert json.loads((part / "metadata.json").read_text())["iterations"] == 8
+
+
+def test_a_resume_between_two_records_logs_the_uninterrupted_records(tiny_dataset, tmp_path):
+    # A stop saves at the iteration it came in, between two records (here a checkpoint
+    # at 6 with records every 4): the record at 8 still averages iterations 5 to 8.
+    config = tiny_config(
+        tiny_dataset, max_iters=8, log_every=4, checkpoint_every=6, keep_checkpoints=2
+    )
+    whole = pretrain(config, tmp_path / "whole")
+    cut = tmp_path / "cut"
+    shutil.copytree(whole, cut)
+    rf.latest_checkpoint(cut).unlink()  # as if stopped at iteration 6
+    assert rf.load_checkpoint(cut)["log_window"]["frames"] == [6, 6]
+    pretrain(config, cut)
+    timeless = [
+        [{k: v for k, v in r.items() if k not in TIMING} for r in rf.read_metrics(run)]
+        for run in (whole, cut)
+    ]
+    assert [r["iter"] for r in timeless[1] if "train/loss" in r] == [4, 8]
+    assert timeless[1] == timeless[0]
 
 
 def test_resume_drops_metrics_logged_after_the_checkpoint(tiny_dataset, tmp_path):

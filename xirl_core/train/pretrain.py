@@ -22,7 +22,9 @@ Calling ``pretrain`` again on the same folder resumes from its checkpoint, with 
 model, the optimiser and every random generator restored, so the result is the one an
 uninterrupted run gives; metrics logged after that checkpoint are dropped and redone.
 A SIGINT or SIGTERM stops the loop after the iteration it came in, with a checkpoint
-there (``xirl_core.stop_requests``), so an interrupted run loses no iteration.
+there (``xirl_core.stop_requests``), so an interrupted run loses no iteration; such a
+checkpoint, between two records, also keeps the iterations since the last one, so the
+next record is the uninterrupted run's too (timings aside).
 A folder holding a run with other settings is refused (``max_iters``, the device and
 the logging cadence may change; ``RESUMABLE_FIELDS``).
 
@@ -47,6 +49,7 @@ import os
 import platform
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -288,6 +291,7 @@ class _Trainer:
         self.start = 0  # the iteration this call starts from (a resume's checkpoint)
         self.resumed = False
         self.elapsed = 0.0
+        self.window = _LogWindow()
         self.init_weights = "random"
         self.checkpoint: Path | None = None  # the one ``prepare`` resumed from
         self.board: Any = None  # made by ``run``: its folder is part of the run folder
@@ -373,16 +377,13 @@ class _Trainer:
 
     def _loop(self, source: BatchSource, stop: StopRequest) -> None:
         train = self.config.train
-        losses: list[float] = []
-        frames: list[int] = []
-        data_time = 0.0
+        window = self.window
         tick = time.perf_counter()
-        window_start = self.elapsed
         self._train_mode()
         while self.iteration < train.max_iters and not self.stopping.stopped:
             batch = source.next(self.device)
             fetched = time.perf_counter()
-            data_time += fetched - tick
+            window.data_s += fetched - tick
             loss = self.algo.compute_loss(self.forward, batch)["loss"]
             if not math.isfinite(loss.item()):
                 raise RunError(
@@ -393,26 +394,17 @@ class _Trainer:
             loss.backward()
             self.optimizer.step()
             self.iteration += 1
-            losses.append(loss.item())
-            frames.append(batch.frame_idxs.shape[1])
+            window.losses.append(loss.item())
+            window.frames.append(batch.frame_idxs.shape[1])
             now = time.perf_counter()
             self.elapsed += now - tick
+            window.seconds += now - tick
             tick = now
             last = self.iteration == train.max_iters
             if self.iteration % train.log_every == 0 or last:
-                window = self.elapsed - window_start
-                self._log(
-                    {
-                        "iter": self.iteration,
-                        "train/loss": float(np.mean(losses)),
-                        "train/frames_per_video": float(np.mean(frames)),
-                        "train/s_per_iter": round(window / len(losses), 5),
-                        "train/data_share": round(data_time / window, 4) if window else 0.0,
-                        "time_s": round(self.elapsed, 3),
-                    }
-                )
-                losses, frames, data_time = [], [], 0.0
-                window_start = self.elapsed
+                time_s = round(self.elapsed, 3)
+                self._log({"iter": self.iteration, **window.record(), "time_s": time_s})
+                self.window = window = _LogWindow()
             if self.validator.active and (self.iteration % train.eval_every == 0 or last):
                 self._log_evaluation()
                 self._train_mode()
@@ -477,6 +469,8 @@ class _Trainer:
             state["algo_modules"] = self.algo.modules.state_dict()
         if self.stopping.enabled:
             state["early_stopping"] = self.stopping.state_dict()
+        if self.window.losses:  # only a stop's checkpoint falls between two records
+            state["log_window"] = self.window.state_dict()
         rf.save_checkpoint(self.run_dir, state, keep=self.config.train.keep_checkpoints)
 
     def _restore(self, state: dict[str, Any]) -> None:
@@ -489,7 +483,9 @@ class _Trainer:
             self.elapsed = float(state["elapsed_s"])
             if self.stopping.enabled:
                 self.stopping.load_state_dict(state["early_stopping"])
-        except (KeyError, RuntimeError, ValueError) as exc:
+            if "log_window" in state:
+                self.window = _LogWindow.from_state(state["log_window"])
+        except (KeyError, RuntimeError, TypeError, ValueError) as exc:
             raise RunError(f"checkpoint of {self.run_dir} does not fit its config: {exc}") from exc
         rng = state.get("rng", {})
         if self.iteration > 0 and "batches" not in rng:
@@ -535,6 +531,44 @@ class _Trainer:
                     "python": platform.python_version(),
                 },
             },
+        )
+
+
+@dataclass
+class _LogWindow:
+    """The iterations since the last metrics record: their losses, frames per video,
+    seconds and the data loading's part of them. A checkpoint taken between two records
+    (a stop's) keeps it, so the resumed run's next record averages the iterations an
+    uninterrupted run's does, not just those after the resume."""
+
+    losses: list[float] = field(default_factory=list)
+    frames: list[int] = field(default_factory=list)
+    seconds: float = 0.0
+    data_s: float = 0.0
+
+    def record(self) -> dict[str, float]:
+        return {
+            "train/loss": float(np.mean(self.losses)),
+            "train/frames_per_video": float(np.mean(self.frames)),
+            "train/s_per_iter": round(self.seconds / len(self.losses), 5),
+            "train/data_share": round(self.data_s / self.seconds, 4) if self.seconds else 0.0,
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "losses": list(self.losses),
+            "frames": list(self.frames),
+            "seconds": self.seconds,
+            "data_s": self.data_s,
+        }
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any]) -> _LogWindow:
+        return cls(
+            [float(x) for x in state["losses"]],
+            [int(x) for x in state["frames"]],
+            float(state["seconds"]),
+            float(state["data_s"]),
         )
 
 
