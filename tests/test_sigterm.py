@@ -83,6 +83,8 @@ def test_sigterm_stops_the_driver_and_its_running_cell(tmp_path):
     assert "Traceback" not in stderr
     assert wait_for(lambda: not alive(worker), 10), "the cell's worker trained on"
     assert wait_for(lambda: not any(map(alive, children)), 10), "a process outlived the driver"
+    log = (out / encoder.log).read_text()
+    assert "=== interrupted after" in log and "(stopped by SIGTERM)" in log
     check_unlocked(out / encoder.path, "pretrain")  # the rerun may take the folder
     check_unlocked(out, "sweep", ".sweep.lock")
 

@@ -209,6 +209,10 @@ def execute_cell(task: dict[str, Any]) -> dict[str, Any]:
         say(f"=== {task['stage']} {task['name']} {task['id']} on {platform.node()} at {_now()}")
         try:
             summary = stage.run(task, say)
+        except KeyboardInterrupt as exc:  # a stop signal; a training loop saved first
+            seconds = time.perf_counter() - start
+            say(f"=== interrupted after {seconds:.1f} s ({exc or 'a stop signal'})")
+            raise
         except Exception as exc:  # noqa: BLE001 (a failed cell must not stop the sweep)
             traceback.print_exc(file=stream)
             seconds = time.perf_counter() - start
