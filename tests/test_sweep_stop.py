@@ -1,24 +1,20 @@
-"""Stopping a backend's cells: a driver's SIGTERM lets a running cell save its
-checkpoint, and on the local backend every worker exit, an idle one beside it included.
-Before, the idle worker died holding the task queue's lock, the pool signalled the
-running cell again mid-save, and the driver waited for ever on a worker blocked on that
-lock; Ray's tasks were killed at once, losing what they had done since their last
-checkpoint."""
+"""Stopping the local backend's workers: a driver's SIGTERM lets a running cell save its
+checkpoint and every worker exit, an idle one beside it included. Before, the idle
+worker died holding the task queue's lock, the pool signalled the running cell again
+mid-save, and the driver waited for ever on a worker blocked on that lock."""
 
 from __future__ import annotations
 
 import os
 import signal
-import sys
 import threading
 import time
 from pathlib import Path
 
-import pytest
 from conftest import wait_for
 
 from xirl_core.stop_requests import stop_requests
-from xirl_core.sweep.backends import LocalBackend, RayBackend
+from xirl_core.sweep.backends import LocalBackend
 from xirl_core.sweep.grid import Resources
 
 ONE_CPU = Resources(cpus=1)
@@ -39,7 +35,7 @@ def stand_in_cell(task: dict) -> dict:
     return {"id": task["id"], "status": "done", "seconds": 1.0}
 
 
-def start_training(backend, folder: Path):
+def start_training(backend: LocalBackend, folder: Path):
     handle = backend.submit({"id": "train", "kind": "loop", "folder": str(folder)}, ONE_CPU)
     assert wait_for((folder / "started").is_file, 120), "the training cell never started"
     return handle, int((folder / "started").read_text())
@@ -80,18 +76,3 @@ def test_a_signalled_worker_fails_its_cell_and_runs_the_next(tmp_path):
         assert list(backend.pool._processes) == [worker]  # the same worker, whole
     finally:
         backend.close()
-
-
-def test_abandoning_a_ray_backend_lets_the_running_cell_save(tmp_path):
-    ray = pytest.importorskip("ray", reason="the ray extra: pip install -e '.[test,ray]'")
-    module = sys.modules[__name__]  # Ray's workers cannot import the tests
-    ray.cloudpickle.register_pickle_by_value(module)
-    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
-    try:
-        backend = RayBackend(run=stand_in_cell)
-        start_training(backend, tmp_path)
-        backend.close(abandon=True)
-        assert (tmp_path / "checkpoint").read_text() == "saved"
-    finally:
-        ray.shutdown()
-        ray.cloudpickle.unregister_pickle_by_value(module)

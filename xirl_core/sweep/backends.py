@@ -15,9 +15,6 @@ the order (dependencies first) and what to skip is ``runner.run_sweep``'s busine
 - ``ray``: one Ray task per cell with the stage's ``resources`` (CPUs, GPUs), on the
   cluster at ``address`` or, without one, on the instance this process is attached to
   or a local one it starts. The sweep folder must be on storage every node sees.
-  Stopped, the driver cancels the running tasks gently (Ray raises KeyboardInterrupt
-  through the task's SIGINT handler, so a cell checkpoints first, as on SIGTERM) and
-  force-cancels those still running after ``STOP_GRACE_S``.
   Ray is an optional extra: ``pip install 'xirl[ray]'``.
 """
 
@@ -163,14 +160,7 @@ class LocalBackend:
 
 
 class RayBackend:
-    """``run`` as for ``LocalBackend``."""
-
-    def __init__(
-        self,
-        address: str | None = None,
-        jobs: int | None = None,
-        run: Callable[[dict[str, Any]], Result] = execute_cell,
-    ) -> None:
+    def __init__(self, address: str | None = None, jobs: int | None = None) -> None:
         try:
             import ray
         except ImportError:
@@ -190,7 +180,7 @@ class RayBackend:
                 where = address or "a local Ray instance"
                 raise XirlError(f"cannot start or reach {where}: {exc}") from exc
             self.started = True
-        self.remote = ray.remote(run)
+        self.remote = ray.remote(execute_cell)
         self.ids: dict[Any, str] = {}
 
     def capacity(self) -> int | None:
@@ -221,15 +211,8 @@ class RayBackend:
 
     def close(self, abandon: bool = False) -> None:
         if abandon:
-            refs = left = list(self.ids)
-            for ref in refs:
-                self.ray.cancel(ref)
-            try:
-                if refs:
-                    _, left = self.ray.wait(refs, num_returns=len(refs), timeout=STOP_GRACE_S)
-            finally:  # past the grace, or interrupted again: at once
-                for ref in left:
-                    self.ray.cancel(ref, force=True)
+            for ref in list(self.ids):
+                self.ray.cancel(ref, force=True)
         if self.started:
             self.ray.shutdown()
 
