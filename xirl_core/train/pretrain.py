@@ -469,7 +469,7 @@ class _Trainer:
             state["algo_modules"] = self.algo.modules.state_dict()
         if self.stopping.enabled:
             state["early_stopping"] = self.stopping.state_dict()
-        if self.window.losses:  # only a stop's checkpoint falls between two records
+        if self.window.losses:  # a stop's checkpoint, or one off the logging cadence
             state["log_window"] = self.window.state_dict()
         rf.save_checkpoint(self.run_dir, state, keep=self.config.train.keep_checkpoints)
 
