@@ -145,6 +145,10 @@ class LocalBackend:
             # its workers training with no driver to record them, holding their folders
             # against the rerun. The pool keeps no public list of its processes.
             processes = list((self.pool._processes or {}).values())
+            # The pool's manager thread reaps the workers too; a worker it reaped an
+            # instant before our join reads as still running until it records the exit
+            # code, so close waits for it as well: after close, every worker has one.
+            manager = self.pool._executor_manager_thread
             for process in processes:
                 process.terminate()
             self.pool.shutdown(wait=False, cancel_futures=True)
@@ -152,6 +156,8 @@ class LocalBackend:
             try:
                 for process in processes:
                     process.join(max(0.0, deadline - time.monotonic()))
+                if manager is not None:
+                    manager.join(max(0.0, deadline - time.monotonic()))
             finally:  # past the grace, or interrupted again: at once
                 for process in processes:
                     if process.is_alive():
