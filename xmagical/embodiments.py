@@ -5,7 +5,13 @@ with no position correction matches velocities (force cap 5), and a gear joint
 turns the body (bias cap 2.5 rad/s, torque cap 1). Each physics substep the control
 body is placed ``rel_turn`` radians ahead of the body and given the body's forward
 direction times ``target_speed``; with the solver's one-substep lag this settles at
-``40 * a1`` rad/s, as measured on the original (spec, "Embodiments").
+``40 * a1`` rad/s, as measured on the original.
+
+Every robot also carries two "googly eyes": light dynamic bodies tied to the robot by
+damped rotary springs. They are physics, not decoration: the springs push torque back
+into the robot's rotation, which matters for the small sticks (docs/xmagical.md,
+"Fidelity"). What is added to the space, and in which order, follows the original,
+since the constraints' order is the solver's.
 """
 
 from __future__ import annotations
@@ -25,9 +31,17 @@ MAX_REL_TURN = 1.5
 TURN_MAX_BIAS = 2.5  # rad/s
 ROBOT_FRICTION = 0.5
 EYE_RADIUS, PUPIL_RADIUS, PUPIL_OFFSET = 0.04, 0.024, 0.014
-# Pupils sit on light eye bodies tied by a damped rotary spring (k 0.1, c 0.003): far
-# faster than the 8 Hz control, so their lag is the quasi-static c / k * omega.
-PUPIL_LAG_PER_RAD_S = 0.003 / 0.1
+ROBOT_RADIUS = 0.2  # the size parameter every robot is built from
+EYE_MASS = 0.1
+EYE_MOMENT = pm.moment_for_circle(EYE_MASS, 0.0, ROBOT_RADIUS)  # 0.002, as the original
+# The eye springs: natural frequency sqrt(k / I) = 7.1 rad/s (1.1 Hz), damping ratio 0.11,
+# so the eyes wobble behind every turn for seconds, slower than the 8 Hz control.
+EYE_STIFFNESS, EYE_DAMPING = 0.1, 0.003
+# The original sets the springs' max_force to 0.001, but Chipmunk 7.0.2 (its pymunk 5.6)
+# ignores max_force on damped springs; pymunk 7 enforces it, so inf gives the original's
+# motion here.
+EYE_SPRING_MAX_FORCE = math.inf
+EYE_SPRING_MAX_BIAS = 3.0  # the original's; springs apply no bias, so it has no effect
 
 
 class Embodiment:
@@ -53,9 +67,21 @@ class Embodiment:
         for shape in shapes:
             shape.friction = ROBOT_FRICTION
             shape.filter = self.filter
+        space.add(self.body, *shapes)
+        # The original's order: robot, its parts, eyes, control body; then the eye
+        # springs, the parts' joints, and the control joints last.
+        part_constraints = self._add_parts(space, dynamics, angle)
+        self.eyes = [pm.Body(EYE_MASS, EYE_MOMENT) for _ in self.eye_offsets]
+        springs = []
+        for eye in self.eyes:
+            spring = pm.DampedRotarySpring(self.body, eye, 0.0, EYE_STIFFNESS, EYE_DAMPING)
+            spring.max_force = EYE_SPRING_MAX_FORCE
+            spring.max_bias = EYE_SPRING_MAX_BIAS
+            springs.append(spring)
         self.control_body = pm.Body(body_type=pm.Body.KINEMATIC)
         self.control_body.position = position
         self.control_body.angle = angle
+        space.add(*self.eyes, self.control_body)
         pivot = pm.PivotJoint(self.control_body, self.body, (0.0, 0.0), (0.0, 0.0))
         pivot.max_bias = 0.0
         pivot.max_force = dynamics.robot_pos_force
@@ -63,7 +89,7 @@ class Embodiment:
         gear.error_bias = 0.0
         gear.max_bias = TURN_MAX_BIAS
         gear.max_force = dynamics.robot_rot_force
-        space.add(self.body, *shapes, self.control_body, pivot, gear)
+        space.add(*springs, *part_constraints, pivot, gear)
         self.target_speed = 0.0
         self.rel_turn = 0.0
 
@@ -76,6 +102,11 @@ class Embodiment:
 
     def _body_polygons(self) -> list[Polygon]:
         raise NotImplementedError
+
+    def _add_parts(self, space: pm.Space, dynamics: Dynamics, angle: float) -> list[pm.Constraint]:
+        """Adds moving parts' bodies and shapes; returns their constraints, which the
+        caller adds after the eye springs."""
+        return []
 
     # -- control -----------------------------------------------------------------------
     def set_action(self, action: np.ndarray) -> None:
@@ -99,11 +130,11 @@ class Embodiment:
         return self._body_polygons() + self._eye_polygons()
 
     def _eye_polygons(self) -> list[Polygon]:
-        look = self.body.angle - PUPIL_LAG_PER_RAD_S * self.body.angular_velocity
-        dx, dy = -PUPIL_OFFSET * math.sin(look), PUPIL_OFFSET * math.cos(look)
+        """White discs fixed on the body; each pupil looks along its eye body's angle."""
         out = []
-        for ex, ey in self.eye_offsets:
+        for (ex, ey), eye in zip(self.eye_offsets, self.eyes, strict=True):
             cx, cy = self.body.local_to_world((ex, ey))
+            dx, dy = -PUPIL_OFFSET * math.sin(eye.angle), PUPIL_OFFSET * math.cos(eye.angle)
             out.append(
                 Polygon(to_world(EYE_RADIUS * UNIT_CIRCLE, cx, cy, 0.0), palette.EYE_WHITE, None)
             )
@@ -154,17 +185,53 @@ class Longstick(StickRobot):
 
 FINGER_MASS = 0.125
 FINGER_FRICTION = 5.0
-FINGER_PIVOT_X, FINGER_PIVOT_Y = 0.09, 0.02
+GRIPPER_RADIUS = ROBOT_RADIUS
+# Finger geometry, from the radius as the original computes it: the pivots at
+# (+-0.45 r, 0.1 r), an upper arm 0.25 r thick and 1.1 r long, a forearm 0.7 r long
+# tilted inwards by 22.5 degrees at the upper arm's tip.
+FINGER_PIVOT_X, FINGER_PIVOT_Y = 0.45 * GRIPPER_RADIUS, 0.1 * GRIPPER_RADIUS
+FINGER_THICKNESS = 0.25 * GRIPPER_RADIUS
+UPPER_ARM_LENGTH, FOREARM_LENGTH = 1.1 * GRIPPER_RADIUS, 0.7 * GRIPPER_RADIUS
+FOREARM_TILT = math.pi / 8
 FINGER_OPEN = math.pi / 8
 FINGER_GAIN, FINGER_MAX_RATE = 10.0, 1.0
+FINGER_DEAD_BAND = 1e-4  # motor rates smaller than this are set to 0, as the original
 FINGER_INSET = 0.01
-_UPPER_ARM = np.array([[-0.025, 0.0], [0.025, 0.0], [0.025, 0.22], [-0.025, 0.22]])
-_LEFT_FOREARM = np.array([[0.0748, 0.3302], [0.0286, 0.3493], [-0.025, 0.22], [0.0212, 0.2009]])
 _MIRROR = np.array([-1.0, 1.0])
 
 
-def _poly_area(v: np.ndarray) -> float:
-    return 0.5 * abs(float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])))
+def _left_finger_parts() -> tuple[np.ndarray, np.ndarray]:
+    """The left finger's upper arm and forearm, in the finger's frame (pivot at 0).
+
+    The forearm is built as the original builds it, a centred box turned about its
+    centre and then moved to the upper arm's tip, so its vertices carry the same bits.
+    """
+    t, length = FINGER_THICKNESS, FOREARM_LENGTH
+    upper = np.array(
+        [[-t / 2, 0.0], [t / 2, 0.0], [t / 2, UPPER_ARM_LENGTH], [-t / 2, UPPER_ARM_LENGTH]]
+    )
+    c, s = math.cos(-FOREARM_TILT), math.sin(-FOREARM_TILT)
+    cx = -t / 2 + (t / 2) * c - (length / 2) * s
+    cy = UPPER_ARM_LENGTH + (t / 2) * s + (length / 2) * c
+    box = ((-t / 2, -length / 2), (t / 2, -length / 2), (t / 2, length / 2), (-t / 2, length / 2))
+    forearm = np.array([(x * c - y * s + cx, x * s + y * c + cy) for x, y in box])
+    return upper, forearm
+
+
+def _finger_moment(upper: np.ndarray, forearm: np.ndarray) -> float:
+    """The original's finger moment: both parts' eight vertices taken as ONE polygon (a
+    non-simple one), so the figure depends on where each part's vertex list starts."""
+    return pm.moment_for_poly(FINGER_MASS, np.concatenate([upper, forearm]).tolist())
+
+
+def _finger_moments() -> tuple[float, float]:
+    """(left, right) as the original orders the vertices: on the left each part's list
+    starts at its corner 2, on the right (the mirror image) at its corner 0. This gives
+    its 0.0050065 (left) and 0.0049830 (right)."""
+    upper, forearm = _left_finger_parts()
+    left = _finger_moment(np.roll(upper, -2, axis=0), np.roll(forearm, -2, axis=0))
+    right = _finger_moment(upper * _MIRROR, forearm * _MIRROR)
+    return left, right
 
 
 class Gripper(Embodiment):
@@ -172,46 +239,51 @@ class Gripper(Embodiment):
 
     name = "gripper"
     action_dim = 3
-    RADIUS = 0.2
+    RADIUS = GRIPPER_RADIUS
     eye_offsets = ((-0.08, 0.06), (0.08, 0.06))
 
     def __init__(self, space: pm.Space, dynamics: Dynamics, position=(0.0, -0.6), angle=0.0):
-        super().__init__(space, dynamics, position, angle)
         self.fingers: list[pm.Body] = []
         self.motors: list[pm.SimpleMotor] = []
         self.finger_parts: list[list[np.ndarray]] = []
         self.finger_insets: list[list[np.ndarray]] = []
         self.grip_target = FINGER_OPEN
-        for side in (-1.0, 1.0):  # left finger first; side = -1 on the left
-            parts = (
-                [_UPPER_ARM, _LEFT_FOREARM]
-                if side < 0
-                else [_UPPER_ARM * _MIRROR, _LEFT_FOREARM * _MIRROR]
-            )
-            areas = [_poly_area(p) for p in parts]
-            moment = sum(
-                pm.moment_for_poly(FINGER_MASS * a / sum(areas), p.tolist())
-                for p, a in zip(parts, areas, strict=True)
-            )
+        super().__init__(space, dynamics, position, angle)
+
+    def _add_parts(self, space: pm.Space, dynamics: Dynamics, angle: float) -> list[pm.Constraint]:
+        left_upper, left_forearm = _left_finger_parts()
+        constraints: list[pm.Constraint] = []
+        for side, moment in zip((-1.0, 1.0), _finger_moments(), strict=True):
+            # Left finger first; side = -1 on the left.
+            if side < 0:
+                upper, forearm = left_upper, left_forearm
+            else:
+                upper, forearm = left_upper * _MIRROR, left_forearm * _MIRROR
             finger = pm.Body(FINGER_MASS, moment)
+            # The pivot is given as a world point, so its anchors carry the original's bits.
             pivot_world = self.body.local_to_world((side * FINGER_PIVOT_X, FINGER_PIVOT_Y))
             finger.position = pivot_world
             finger.angle = angle - side * FINGER_OPEN
-            shapes = [pm.Poly(finger, p.tolist()) for p in parts]
+            shapes = [pm.Poly(finger, upper.tolist()), pm.Poly(finger, forearm.tolist())]
             for shape in shapes:
                 shape.friction = FINGER_FRICTION
                 shape.filter = self.filter
+            space.add(finger, *shapes)
             pivot = pm.PivotJoint(self.body, finger, pivot_world)
             pivot.error_bias = 0.0
             lo, hi = (0.0, FINGER_OPEN) if side < 0 else (-FINGER_OPEN, 0.0)
             limit = pm.RotaryLimitJoint(self.body, finger, lo, hi)
+            limit.error_bias = 0.0
             motor = pm.SimpleMotor(self.body, finger, 0.0)
             motor.max_force = dynamics.finger_force
-            space.add(finger, *shapes, pivot, limit, motor)
+            motor.max_bias = 0.0  # the original's; a motor applies no bias
+            constraints += [pivot, limit, motor]
             self.fingers.append(finger)
             self.motors.append(motor)
+            parts = [upper, forearm]
             self.finger_parts.append(parts)
             self.finger_insets.append([inset_convex(p, FINGER_INSET) for p in parts])
+        return constraints
 
     def _moment(self) -> float:
         return pm.moment_for_circle(ROBOT_MASS, 0.0, self.RADIUS)
@@ -229,7 +301,8 @@ class Gripper(Embodiment):
         for side, finger, motor in zip((-1.0, 1.0), self.fingers, self.motors, strict=True):
             rel = finger.angle - angle
             rate = FINGER_GAIN * (rel + side * self.grip_target)
-            motor.rate = min(max(rate, -FINGER_MAX_RATE), FINGER_MAX_RATE)
+            rate = min(max(rate, -FINGER_MAX_RATE), FINGER_MAX_RATE)
+            motor.rate = 0.0 if abs(rate) < FINGER_DEAD_BAND else rate
 
     def finger_width(self) -> float:
         """1 when open, 0 when closed: the angle between the fingers over 45 degrees."""
