@@ -1,8 +1,9 @@
 """The pymunk world of the original benchmark: space settings, walls, ground friction.
 
-Every constant below is the spec's ("Physics"); the original ran Chipmunk 7 through
-pymunk 5.6, and pymunk 7 wraps the same solver, so the same constraints give the
-same trajectories.
+Every constant below is the original's. It ran Chipmunk 7.0.2 through pymunk 5.6;
+pymunk 7 wraps a later Chipmunk 7 with the same solver, so the same bodies, shapes and
+constraints, added in the same order (the solver's order), give the same trajectories,
+but for the few differences docs/xmagical.md ("Fidelity") lists.
 """
 
 from __future__ import annotations
@@ -47,13 +48,33 @@ def make_space() -> pm.Space:
 
 
 def add_walls(space: pm.Space) -> None:
+    """Four thick segments on a static body of their own, added top, right, bottom, left
+    as the original's (the order in which shapes are added orders the contacts)."""
     c = ARENA_HALF + WALL_RADIUS
-    corners = [(-c, -c), (c, -c), (c, c), (-c, c)]
+    corners = [(-c, c), (c, c), (c, -c), (-c, -c)]
+    body = pm.Body(body_type=pm.Body.STATIC)
+    walls = []
     for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
-        seg = pm.Segment(space.static_body, a, b, WALL_RADIUS)
+        seg = pm.Segment(body, a, b, WALL_RADIUS)
         seg.friction = WALL_FRICTION
         seg.elasticity = 0.0
-        space.add(seg)
+        walls.append(seg)
+    space.add(body, *walls)
+
+
+GOAL_CENTRE = (0.0, 0.96)
+GOAL_SIZE = (2.4, 0.4)  # the goal box: x in [-1.2, 1.2], y in [0.76, 1.16]
+
+
+def add_goal_sensor(space: pm.Space) -> None:
+    """The goal zone as a static sensor box: it touches nothing, but the original has it
+    in the space, between the walls and the debris."""
+    body = pm.Body(body_type=pm.Body.STATIC)
+    body.position = GOAL_CENTRE
+    box = pm.Poly.create_box(body, GOAL_SIZE)
+    box.sensor = True
+    box.friction = 0.0
+    space.add(body, box)
 
 
 def add_ground_friction(

@@ -1,4 +1,4 @@
-"""OpenCV rasteriser reproducing the original's look (spec, "Coordinates and camera").
+"""OpenCV rasteriser reproducing the original's look (docs/xmagical.md, "Rendering").
 
 Polygons are filled without anti-aliasing from integer-rounded vertices, and outlined
 2 px wide whatever the resolution. The allocentric view spans +-1.122 world units;
@@ -15,12 +15,17 @@ import numpy as np
 
 from xmagical import palette
 from xmagical.drawing import Polygon
-from xmagical.physics import ARENA_HALF
+from xmagical.physics import ARENA_HALF, GOAL_CENTRE, GOAL_SIZE
 
 VIEW_HALF = ARENA_HALF * 1.02  # 1.122 world units each side of the centre
 EGO_ROBOT_FROM_BOTTOM = 0.15
 OUTLINE_PX = 2
-GOAL_BOUNDS = (-1.2, 0.76, 1.2, 1.16)  # left, bottom, right, top
+GOAL_BOUNDS = (  # left, bottom, right, top: (-1.2, 0.76, 1.2, 1.16)
+    GOAL_CENTRE[0] - GOAL_SIZE[0] / 2,
+    GOAL_CENTRE[1] - GOAL_SIZE[1] / 2,
+    GOAL_CENTRE[0] + GOAL_SIZE[0] / 2,
+    GOAL_CENTRE[1] + GOAL_SIZE[1] / 2,
+)
 VIEWS = ("allo", "ego")
 
 

@@ -13,7 +13,13 @@ from xmagical import palette
 from xmagical.drawing import Polygon, to_world
 from xmagical.embodiments import EMBODIMENTS, Embodiment
 from xmagical.errors import XMagicalError
-from xmagical.physics import PHYS_DT, PHYS_SUBSTEPS, add_ground_friction, make_space
+from xmagical.physics import (
+    PHYS_DT,
+    PHYS_SUBSTEPS,
+    add_goal_sensor,
+    add_ground_friction,
+    make_space,
+)
 from xmagical.render import GOAL_BOUNDS, VIEWS, Renderer
 from xmagical.shapes import DEBRIS_SHAPES, DebrisShape
 from xmagical.variants import VARIANTS, Scene, sample_scene
@@ -37,23 +43,24 @@ class Debris:
     """One block: its body, its collision shapes and what it looks like."""
 
     def __init__(self, space: pm.Space, shape: DebrisShape, xy, colour: str, scene: Scene):
-        if shape.circle_radius is not None:
-            moment = pm.moment_for_circle(DEBRIS_MASS, 0.0, shape.circle_radius)
+        if shape.hull is not None:
+            self.body = pm.Body(DEBRIS_MASS, pm.moment_for_poly(DEBRIS_MASS, shape.hull.tolist()))
         else:
-            areas = [abs(pm.area_for_poly(p.tolist())) for p in shape.pieces]
-            moment = sum(
-                pm.moment_for_poly(DEBRIS_MASS * a / sum(areas), p.tolist(), radius=shape.bevel)
-                for p, a in zip(shape.pieces, areas, strict=True)
-            )
-        self.body = pm.Body(DEBRIS_MASS, moment)
+            self.body = pm.Body()  # mass on the shapes: pymunk derives mass and moment
         self.body.position = xy
         self.body.angle = 0.0
         if shape.circle_radius is not None:
             self.shapes: list[pm.Shape] = [pm.Circle(self.body, shape.circle_radius)]
+        elif shape.box_side is not None:
+            side = shape.box_side
+            self.shapes = [pm.Poly.create_box(self.body, (side, side), radius=shape.bevel)]
         else:
             self.shapes = [pm.Poly(self.body, p.tolist(), radius=shape.bevel) for p in shape.pieces]
         for s in self.shapes:
             s.friction = DEBRIS_FRICTION
+        if shape.hull is None:
+            for s in self.shapes:
+                s.mass = DEBRIS_MASS / len(self.shapes)
         space.add(self.body, *self.shapes)
         add_ground_friction(
             space, self.body, scene.dynamics.debris_pos_force, scene.dynamics.debris_rot_force
@@ -151,6 +158,7 @@ class SweepToTopEnv(gym.Env):
         super().reset(seed=seed)
         self.scene = sample_scene(self.variant, self.np_random)
         self.space = make_space()
+        add_goal_sensor(self.space)
         self.debris = [
             Debris(self.space, DEBRIS_SHAPES[shape], xy, colour, self.scene)
             for xy, shape, colour in zip(
@@ -160,7 +168,7 @@ class SweepToTopEnv(gym.Env):
                 strict=True,
             )
         ]
-        # Entity order matches the original: debris first, the robot last.
+        # Entity order matches the original: walls, goal, debris, the robot last.
         self.robot = self._robot_cls(self.space, self.scene.dynamics, ROBOT_START, 0.0)
         return self._observe(), {"eval_score": self.eval_score()}
 
