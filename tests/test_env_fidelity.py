@@ -378,7 +378,7 @@ def test_longstick_straight_up_on_testlayout_30_episodes():
 
 
 def test_longstick_straight_up_on_testlayout_300_episodes():
-    # Measured 0.873 over seeds 0..299. Within ~1 sd of a 30-episode mean of the
+    # Measured 0.878 over seeds 0..299. Within ~1 sd of a 30-episode mean of the
     # original's 0.92; a drift beyond this band would mean the physics changed.
     mean = float(np.mean(straight_up_scores(range(300))))
     assert 0.85 <= mean <= 0.90, mean
