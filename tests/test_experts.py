@@ -7,44 +7,14 @@ import pytest
 
 import xmagical
 from xmagical.experts import DEFAULT_NOISE, make_policy
+from xmagical.experts.rollouts import HORIZON
+from xmagical.experts.rollouts import rollout as expert_rollout
 
 SEEDS = 200
-HORIZON = 300
 
 
 def rollout(embodiment: str, seed: int, noise: float = DEFAULT_NOISE) -> dict:
-    """One TestLayout episode with the horizon lifted to 300; stops when solved."""
-    env = xmagical.make_env(embodiment, max_episode_steps=HORIZON)
-    u = env.unwrapped
-    policy = make_policy("scripted", embodiment, noise)
-    env.reset(seed=seed)
-    policy.reset(u, np.random.default_rng(seed + 12345))
-    entered: list[int | None] = [None, None, None]
-    actions, moving_closed, moving = [], 0, 0
-    prev = [tuple(d.body.position) for d in u.debris]
-    length = None
-    for t in range(1, HORIZON + 1):
-        action = policy.act(u)
-        actions.append(action)
-        _, _, _, _, info = env.step(action)
-        for i, d in enumerate(u.debris):
-            if entered[i] is None and d.in_goal():
-                entered[i] = t
-            pos = tuple(d.body.position)
-            if np.hypot(pos[0] - prev[i][0], pos[1] - prev[i][1]) > 0.03:  # carried fast
-                moving += 1
-                moving_closed += embodiment == "gripper" and u.robot.finger_width() < 0.9
-            prev[i] = pos
-        if info["eval_score"] == 1.0:
-            length = t
-            break
-    return dict(
-        length=length,
-        entered=entered,
-        actions=np.array(actions),
-        moving=moving,
-        moving_closed=moving_closed,
-    )
+    return vars(expert_rollout(embodiment, seed, noise))
 
 
 @pytest.fixture(scope="module")

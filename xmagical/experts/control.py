@@ -2,7 +2,7 @@
 
 The robots are non-holonomic: a0 sets forward speed (0.8 u/s at a0 >= 0.8) and a1
 a turn rate of about 40 * a1 rad/s (at most 2.5), so an action that turns by ``err``
-radians within one 0.125 s step is a1 = err / 5 (spec, "Embodiments").
+radians within one 0.125 s step is a1 = err / 5 (docs/xmagical.md, "Actions").
 """
 
 from __future__ import annotations

@@ -1,16 +1,20 @@
 """Controlled perturbations of an expert, so demos of one body are not all alike.
 
 Experts plan "intent" actions (a0 = 1: full speed). ``noise`` = 0 makes an expert
-deterministic and passes them through. Above 0, each episode draws a temperament
-``speed`` in [1 - 6 * noise, 1] (at least 0.3) that scales the forward speed (of the
-0.8 u/s top speed, where a0 saturates) and the turn rate, as demonstrators differ in
-pace; each action gets Gaussian noise (std 0.5 * noise on a0, 0.05 * noise on the
-turn, whose useful range is only +-0.0625); and before a
-manoeuvre the expert sometimes (probability 2 * noise) takes a detour through a random
-point of a region the expert chooses (one its body can reach without hitting walls),
-it draws habits (such as how far from a block it lines up), and when several targets
-remain it sometimes (probability 3 * noise) takes a random one
-instead of the nearest.
+deterministic and passes them through. Above 0:
+
+- each episode draws a temperament ``speed`` = 1 - 6 * noise * u^3 (u uniform in
+  [0, 1], at least 0.3) that scales the forward speed (of the 0.8 u/s top speed, where
+  a0 saturates) and the turn rate, as demonstrators differ in pace: most go near full
+  pace, a few as slow as 1 - 6 * noise (a uniform pace made the average demo half
+  again as long as a full-pace one);
+- each action gets Gaussian noise (std 0.5 * noise on a0, 0.05 * noise on the turn,
+  whose useful range is only +-0.0625);
+- before a manoeuvre the expert sometimes (probability 2 * noise) takes a detour
+  through a random point of a region it chooses (one its body can reach without
+  hitting walls), and it draws habits (such as how far from a block it lines up);
+- when several targets remain it sometimes (probability 3 * noise) takes a random one
+  instead of the nearest.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import numpy as np
 from xmagical.errors import XMagicalError
 
 DEFAULT_NOISE = 0.1  # on by default, small: demos differ, and >= 95% still succeed
-TOP_SPEED_A0 = 0.8  # a0 saturates here (spec: target speed = clip(a0, +-0.8))
+TOP_SPEED_A0 = 0.8  # a0 saturates here: target speed = clip(a0, +-0.8) (docs/xmagical.md)
 
 
 class ExpertNoise:
@@ -36,7 +40,8 @@ class ExpertNoise:
         self.detour = None
         self.speed = 1.0
         if self.level > 0:
-            self.speed = float(rng.uniform(max(0.3, 1.0 - 6.0 * self.level), 1.0))
+            slowdown = 6.0 * self.level * float(rng.uniform()) ** 3
+            self.speed = max(0.3, 1.0 - slowdown)
 
     def maybe_detour(self, xs: tuple[float, float], ys: tuple[float, float]) -> None:
         """With probability 2 * noise, sets ``detour`` to a point of the box xs x ys."""

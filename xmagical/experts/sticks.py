@@ -22,6 +22,9 @@ from xmagical.experts.scene import SceneView
 STAGE_GAP = 0.38  # staging point this far below the group's centre
 BACK_CLEAR = 0.28  # reverse until the blade can turn without touching the row
 ARENA_X = 1.1
+REVERSE_TILT = 0.3  # rad
+REVERSE_TILT_MAX_LENGTH = 0.5
+TILT_BELOW_Y = 0.55
 
 
 class StickExpert(Policy):
@@ -73,8 +76,7 @@ class StickExpert(Policy):
         if self.max_span > 0.4 and self.length < 1.0:
             # Mediumstick: a pair fits, but it takes one or two as is nearest.
             groups = self._split_pairs(scene, groups)
-        rx = scene.robot_pose[0]
-        self.group = min(groups, key=lambda g: abs(self._centre(scene, g)[0] - rx))
+        self.group = self._first_of_shortest_tour(scene, groups)
         if len(groups) > 1 and self.noise.wander():  # sometimes not the nearest group
             self.group = groups[int(self.rng.integers(len(groups)))]
         self.phase = "back"
@@ -83,6 +85,17 @@ class StickExpert(Policy):
             self.noise.maybe_detour((-0.15, 0.15), (-0.95, -0.7))
         else:
             self.noise.maybe_detour((-0.7, 0.7), (-0.9, max(-0.8, row - 0.45)))
+
+    def _first_of_shortest_tour(self, scene: SceneView, groups: list[list[int]]) -> list[int]:
+        """The groups lie along a row, so the shortest tour heads for the row's nearer end
+        first and sweeps to the far one: the next group is the nearest one on the way."""
+        rx = scene.robot_pose[0]
+        centres = [self._centre(scene, g)[0] for g in groups]
+        lo, hi = min(centres), max(centres)
+        towards_lo = abs(rx - lo) <= abs(rx - hi)
+        on_the_way = [c <= rx if towards_lo else c >= rx for c in centres]
+        candidates = [i for i, ok in enumerate(on_the_way) if ok] or range(len(groups))
+        return groups[min(candidates, key=lambda i: abs(centres[i] - rx))]
 
     def _split_pairs(self, scene: SceneView, groups: list[list[int]]) -> list[list[int]]:
         out = []
@@ -129,8 +142,14 @@ class StickExpert(Policy):
                 else:
                     return drive_to(scene.robot_pose, omega, detour, self.steering, reverse_ok=True)
             if y > cy - BACK_CLEAR and abs(x - cx) > 0.05:
-                # Above the row, off the group: reverse straight down before crossing.
-                return -1.0, self.steering.turn(wrap(-angle), omega)
+                # Above the row, off the group: reverse down before crossing, the rear
+                # turned a little towards the group (a short blade stays clear of the
+                # neighbours in its slot), so the way to the staging point needs no
+                # turn on the spot.
+                clear = y < TILT_BELOW_Y
+                tilt = REVERSE_TILT if clear and self.length <= REVERSE_TILT_MAX_LENGTH else 0.0
+                want = math.copysign(tilt, cx - x)
+                return -1.0, self.steering.turn(wrap(want - angle), omega)
             self.phase = "push" if self.sweep else "goto"
             self.stall, self.best_y = 0, y
         if self.phase == "goto":
