@@ -1,8 +1,9 @@
-"""Colours of the original benchmark (RGB), from the spec's colour table.
+"""Colours of the original benchmark (RGB), as measured on its renders.
 
-Fills are the spec's measured values. Outlines are the fill darkened in HLS space
-(lightness x 0.9), and goal fills the fill lightened twice (1 - lightness halved,
-roughly); the red and grey entries are pinned to the measured figures.
+Fills are the measured values (docs/xmagical.md, "Rendering"). Outlines are the fill
+darkened in HLS space (lightness x 0.9), and goal fills the fill lightened twice
+(1 - lightness halved, roughly); the red and grey entries are pinned to the measured
+figures.
 """
 
 from __future__ import annotations
