@@ -8,12 +8,14 @@ codec, as ``xirl collect`` writes PNG demos, with ``rewards.npy`` and ``states.n
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+import yaml
 
 from xirl_core.data import frames as codec
 
@@ -29,6 +31,50 @@ TINY_PRETRAIN = [
     "train.eval_batches=1",
     "train.num_threads=1",
 ]
+
+
+TINY_GRID = Path(__file__).resolve().parent / "grids" / "tiny.yaml"
+
+
+def long_pretraining_grid(tmp_path: Path) -> Path:
+    """The tiny grid, one TCC encoder that would train for hours."""
+    grid = yaml.safe_load(TINY_GRID.read_text())
+    grid["axes"]["algorithms"] = ["tcc"]
+    grid["axes"]["seeds"] = [0]
+    grid["stages"]["pretrain"]["set"] = [
+        s for s in grid["stages"]["pretrain"]["set"] if not s.startswith("train.max_iters")
+    ] + ["train.max_iters=1000000"]
+    path = tmp_path / "long.yaml"
+    path.write_text(yaml.safe_dump(grid))
+    return path
+
+
+def alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, dead and not yet reaped, does not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    if not Path("/proc").is_dir():  # no process table to ask: it answered the signal
+        return True
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:  # exited meanwhile
+        return False
+    return state != "Z"
+
+
+def children_of(pid: int) -> list[int]:
+    """The pids of ``pid``'s child processes (Linux: the parent field of /proc/*/stat)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (name)"
+        except OSError:  # exited meanwhile
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
 
 
 def wait_for(predicate, seconds: float) -> bool:

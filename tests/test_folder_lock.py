@@ -21,7 +21,13 @@ from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.errors import RunError, XirlError
-from xirl_core.folder_lock import LOCK_NAME, check_unlocked, folder_lock, has_entries
+from xirl_core.folder_lock import (
+    LOCK_NAME,
+    check_unlocked,
+    folder_lock,
+    has_entries,
+    wait_unlocked,
+)
 from xirl_core.sweep.runner import LOCK_NAME as SWEEP_LOCK
 from xirl_core.train import run_folder as rf
 from xirl_core.train.pretrain import _Trainer, pretrain
@@ -255,3 +261,24 @@ def test_collect_into_a_held_dataset_folder_is_refused(tmp_path):
         assert result.exit_code == 1, result.output
         assert errors_of(result) == [f"error: {held_message('collect', out, os.getpid())}"]
         assert {p.name for p in out.iterdir()} == {collect_mod.LOCK_NAME}
+
+
+def test_wait_unlocked_takes_the_folder_once_its_holder_exits(holder):
+    folder, proc = holder
+    heard = []
+
+    def on_wait(line: str) -> None:  # the holder exits as soon as the wait is announced
+        heard.append(line)
+        proc.kill()
+
+    wait_unlocked(folder, "train-rl", 120, on_wait=on_wait)
+    assert heard == [f"waiting up to 120 s: {held_message('train-rl', folder, proc.pid)}"]
+    with folder_lock(folder, "train-rl"):  # free now
+        pass
+
+
+def test_wait_unlocked_refuses_a_folder_still_held_at_its_deadline(holder):
+    folder, proc = holder
+    with pytest.raises(XirlError) as refused:
+        wait_unlocked(folder, "train-rl", 0)
+    assert str(refused.value) == held_message("train-rl", folder, proc.pid)

@@ -5,54 +5,16 @@ died at once and its worker trained on."""
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
-from pathlib import Path
 
-import yaml
-from conftest import tiny_pretrain_args, wait_for
+from conftest import alive, children_of, long_pretraining_grid, tiny_pretrain_args, wait_for
 
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.sweep import build_plan, load_grid
 
-TINY = Path(__file__).resolve().parent / "grids" / "tiny.yaml"
 XIRL = [sys.executable, "-c", "from xirl_cli.main import run; run()"]
-
-
-def long_pretraining_grid(tmp_path: Path) -> Path:
-    """The tiny grid, one TCC encoder that would train for hours."""
-    grid = yaml.safe_load(TINY.read_text())
-    grid["axes"]["algorithms"] = ["tcc"]
-    grid["axes"]["seeds"] = [0]
-    grid["stages"]["pretrain"]["set"] = [
-        s for s in grid["stages"]["pretrain"]["set"] if not s.startswith("train.max_iters")
-    ] + ["train.max_iters=1000000"]
-    path = tmp_path / "long.yaml"
-    path.write_text(yaml.safe_dump(grid))
-    return path
-
-
-def alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
-
-
-def children_of(pid: int) -> list[int]:
-    """The pids of ``pid``'s child processes (Linux: the parent field of /proc/*/stat)."""
-    out = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (name)"
-        except OSError:  # exited meanwhile
-            continue
-        if int(fields[1]) == pid:
-            out.append(int(stat.parent.name))
-    return out
 
 
 def test_sigterm_stops_the_driver_and_its_running_cell(tmp_path):

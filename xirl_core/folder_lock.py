@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import contextlib
 import os
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from xirl_core.errors import XirlError
@@ -31,6 +32,7 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None  # type: ignore[assignment]
 
 LOCK_NAME = ".lock"
+WAIT_POLL_S = 0.5  # wait_unlocked's look at the lock: a saving process takes seconds
 
 
 @contextlib.contextmanager
@@ -78,6 +80,33 @@ def check_unlocked(folder: Path, what: str, name: str = LOCK_NAME) -> None:
         return  # a file system without flock: folder_lock reports it
     finally:
         os.close(fd)
+
+
+def wait_unlocked(
+    folder: Path,
+    what: str,
+    seconds: float,
+    name: str = LOCK_NAME,
+    on_wait: Callable[[str], None] | None = None,
+) -> None:
+    """``check_unlocked``, after waiting up to ``seconds`` for the holder to let go. For
+    a sweep's cell, where the sweep's own lock rules out a second driver: the holder is
+    then a worker of a driver killed a moment ago, saving its checkpoint before it
+    exits, and the rerun should take the folder after it rather than fail the cell and
+    skip all that depends on it. ``on_wait`` hears once that it waits, and for whom."""
+    deadline = time.monotonic() + seconds
+    told = False
+    while True:
+        try:
+            check_unlocked(folder, what, name)
+            return
+        except XirlError as exc:
+            if time.monotonic() >= deadline:
+                raise
+            if not told and on_wait is not None:
+                on_wait(f"waiting up to {seconds:.0f} s: {exc}")
+                told = True
+        time.sleep(WAIT_POLL_S)
 
 
 def has_entries(folder: Path) -> bool:

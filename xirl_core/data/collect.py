@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import multiprocessing
 import shutil
+import signal
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -39,6 +40,7 @@ from xirl_core.data.seeding import attempt_seeds, split_of
 from xirl_core.data.store import FAILED_DIR, DemoInfo, DemoStore, FailedDemo
 from xirl_core.errors import CollectError
 from xirl_core.folder_lock import folder_lock
+from xirl_core.orphans import exit_with_parent
 from xmagical.experts import Policy, make_policy
 
 # The random baseline is a diagnostic: its episodes are the point, solved or not.
@@ -217,6 +219,9 @@ _WORKER: DemoGenerator | None = None
 def _init_worker(spec: GeneratorSpec) -> None:
     global _WORKER
     import cv2
+
+    # A collect killed outright would leave its workers generating demos under pid 1.
+    exit_with_parent(signal.SIGTERM)
 
     cv2.setNumThreads(1)  # one process per core already; more threads only contend
     if is_checkpoint_policy(spec.policy):  # the actor's forward passes, likewise

@@ -11,7 +11,10 @@ the order (dependencies first) and what to skip is ``runner.run_sweep``'s busine
   one cell at a time and is reused for the next. Stopped (``close(abandon=True)``),
   the driver sends each worker SIGTERM: a running cell stops at its next step with a
   checkpoint (``xirl_core.stop_requests``), an idle worker ignores it, and every worker
-  then exits; one still running after ``STOP_GRACE_S`` is killed.
+  then exits; one still running after ``STOP_GRACE_S`` is killed. A driver killed
+  outright (``kill -9``) signals nobody: its workers then get one SIGTERM on their
+  own (``xirl_core.orphans``), a running cell saves its checkpoint and its worker
+  exits, an idle one exits at once, so the rerun finds the folders free.
 - ``ray``: one Ray task per cell with the stage's ``resources`` (CPUs, GPUs), on the
   cluster at ``address`` or, without one, on the instance this process is attached to
   or a local one it starts. The sweep folder must be on storage every node sees.
@@ -22,6 +25,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import os
 import signal
 import time
 from collections.abc import Callable
@@ -29,13 +33,11 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from typing import Any, Protocol
 
 from xirl_core.errors import XirlError
-from xirl_core.sweep.cells import execute_cell
+from xirl_core.orphans import exit_with_parent, parent_gone
+from xirl_core.sweep.cells import STOP_GRACE_S, execute_cell
 from xirl_core.sweep.grid import Resources
 
 Result = dict[str, Any]
-# How long a stopped driver waits for its running cells to checkpoint and return (a SAC
-# step and a save take seconds) before it kills their workers.
-STOP_GRACE_S = 120.0
 
 
 class Backend(Protocol):
@@ -74,22 +76,28 @@ _cell_running = False
 
 def _on_stop_signal(signum: int, frame: object) -> None:
     """A worker's SIGINT and SIGTERM: they interrupt a running cell, as by default, and
-    nothing else. An idle worker waits for its next task holding the task queue's lock;
-    killed there, it leaves the lock taken, and the next worker to finish a cell blocks
-    on it for ever, its driver with it (the pool, seeing a worker die, also signals the
-    others again, which cuts short the checkpoint a running cell was writing)."""
+    end an idle worker whose driver is gone. An idle worker of a live driver ignores
+    them: it waits for its next task holding the task queue's lock; killed there, it
+    leaves the lock taken, and the next worker to finish a cell blocks on it for ever,
+    its driver with it (the pool, seeing a worker die, also signals the others again,
+    which cuts short the checkpoint a running cell was writing). Without a driver there
+    is no pool left to keep whole."""
     if _cell_running:
         raise KeyboardInterrupt(f"stopped by {signal.Signals(signum).name}")
+    if parent_gone():
+        os._exit(0)
 
 
 def _init_worker() -> None:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _on_stop_signal)
+    exit_with_parent(signal.SIGTERM, STOP_GRACE_S)
 
 
 def _work(run: Callable[[dict[str, Any]], Result], task: dict[str, Any]) -> Result:
     """``run(task)`` in a worker; a stop signal makes the cell a failed one, so the worker
-    stays whole and exits when its pool shuts down."""
+    stays whole and exits when its pool shuts down, or at once when its driver died
+    (nobody is left to take the result or send the next task)."""
     global _cell_running
     _cell_running = True
     try:
@@ -98,6 +106,8 @@ def _work(run: Callable[[dict[str, Any]], Result], task: dict[str, Any]) -> Resu
         return _failed(task["id"], f"interrupted ({exc or 'a stop signal'})")
     finally:
         _cell_running = False
+        if parent_gone():
+            os._exit(0)
 
 
 class LocalBackend:

@@ -28,11 +28,16 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import IO, Any, ClassVar
 
+from xirl_core.folder_lock import LOCK_NAME, wait_unlocked
 from xirl_core.io import atomic_write_json
 
 Say = Callable[[str], None]
 CONFIG_FILE = "config.yaml"  # the file every run folder (pretrain, RL) writes first
 RECORD_FORMAT = 1
+# How long a stopped cell may take to save its checkpoint and return: a SAC step and a
+# save take seconds. A stopped driver kills its workers after it, a worker whose driver
+# died ends itself after it, and a cell whose folder is held waits a little longer.
+STOP_GRACE_S = 120.0
 
 
 class Stage(abc.ABC):
@@ -41,6 +46,10 @@ class Stage(abc.ABC):
 
     name: ClassVar[str]
     folder: ClassVar[str | None]  # sub-folder of the sweep holding its outputs
+
+    def lock(self) -> tuple[str, str] | None:
+        """(lock file, command) that the stage's library function takes in its folder."""
+        return None
 
     def complete(self, path: Path) -> bool:
         """Whether ``path`` holds the output a done record vouches for."""
@@ -58,6 +67,11 @@ class Stage(abc.ABC):
 class CollectStage(Stage):
     name = "collect"
     folder = "data"
+
+    def lock(self) -> tuple[str, str]:
+        from xirl_core.data.collect import LOCK_NAME as COLLECT_LOCK
+
+        return COLLECT_LOCK, "collect"
 
     def complete(self, path: Path) -> bool:
         from xirl_core.data.manifest import manifest_path
@@ -84,6 +98,9 @@ class PretrainStage(Stage):
     name = "pretrain"
     folder = "pretrain"
 
+    def lock(self) -> tuple[str, str]:
+        return LOCK_NAME, "pretrain"
+
     def complete(self, path: Path) -> bool:
         return (path / CONFIG_FILE).is_file() and (path / "checkpoints").is_dir()
 
@@ -106,6 +123,9 @@ class PretrainStage(Stage):
 class EmbedGoalStage(Stage):
     name = "embed-goal"
     folder = None  # writes goal.npy and reward.json into its pretraining run
+
+    def lock(self) -> tuple[str, str]:
+        return LOCK_NAME, "pretrain"
 
     def complete(self, path: Path) -> bool:
         from xirl_core.reward.goal import REWARD_FILE
@@ -156,6 +176,9 @@ class EvalAlignmentStage(Stage):
 class TrainRLStage(Stage):
     name = "train-rl"
     folder = "rl"
+
+    def lock(self) -> tuple[str, str]:
+        return LOCK_NAME, "train-rl"
 
     def complete(self, path: Path) -> bool:
         return (path / CONFIG_FILE).is_file() and (path / "metrics.jsonl").is_file()
@@ -208,6 +231,10 @@ def execute_cell(task: dict[str, Any]) -> dict[str, Any]:
 
         say(f"=== {task['stage']} {task['name']} {task['id']} on {platform.node()} at {_now()}")
         try:
+            lock = stage.lock()
+            if lock is not None:
+                name, what = lock
+                wait_unlocked(Path(task["path"]), what, STOP_GRACE_S + 10, name, say)
             summary = stage.run(task, say)
         except KeyboardInterrupt as exc:  # a stop signal; a training loop saved first
             seconds = time.perf_counter() - start
