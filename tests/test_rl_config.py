@@ -43,7 +43,6 @@ def test_paper_preset():
             "debris_height",
         ),
         ({"num_envs": 0}, r"num_envs\n.*greater than or equal to 1"),
-        ({"steps": 1001}, r"steps \(1001\) must be a multiple of num_envs \(8\), e\.g\. 1000"),
         (
             {"device": "tpu"},
             r"device\n.*Input should be 'cpu', 'cuda' or 'auto'.*input_value='tpu'",

@@ -22,7 +22,7 @@ def tiny(**overrides) -> RLConfig:
         embodiment="longstick",
         steps=300,
         seed_steps=100,
-        num_envs=4 if overrides.get("steps", 300) % 4 == 0 else 2,
+        num_envs=4,
         max_episode_steps=25,
         eval_every=200,
         eval_episodes=2,
@@ -92,6 +92,21 @@ def test_resume_continues_the_step_count_without_duplicating_metrics(tmp_path):
     # Called again when finished: nothing new is written.
     train_sac(tiny(steps=400, reward="debris_height"), out)
     assert read_metrics(out / "metrics.jsonl") == records
+
+
+def test_steps_that_are_no_multiple_of_num_envs_stop_exactly_there(tmp_path):
+    out = tmp_path / "run"
+    train_sac(tiny(steps=103, num_envs=4, seed_steps=48, eval_every=100), out)
+    state, buffer = load_checkpoint(out / "checkpoints")
+    assert state["progress"]["env_steps"] == 103 and buffer.added == buffer.size == 103
+    assert state["agent"]["updates"] == 103 - 48  # one per kept transition
+    records = read_metrics(out / "metrics.jsonl")
+    assert [r["step"] for r in records if "eval/success" in r] == [100, 103]
+    # Resumed with more: on from 103, the last step partial again.
+    train_sac(tiny(steps=110, num_envs=4, seed_steps=48, eval_every=100), out)
+    state, buffer = load_checkpoint(out / "checkpoints")
+    assert state["progress"]["env_steps"] == 110 and buffer.added == 110
+    assert json.loads((out / "metadata.json").read_text())["env_steps"] == 110
 
 
 def test_resume_refuses_other_settings_and_foreign_folders(tmp_path):

@@ -143,7 +143,8 @@ class RLConfig(XirlConfig):
     steps: int = Field(
         100_000,
         ge=1,
-        description="Env transitions in all (summed over envs); a multiple of num_envs.",
+        description="Env transitions in all (summed over envs); any number: the last "
+        "step of the envs keeps only the transitions up to it.",
     )
     seed_steps: int = Field(
         5000,
@@ -202,15 +203,6 @@ class RLConfig(XirlConfig):
     )
     seed: Seed = Field(0, description="Seed of envs, networks, exploration and sampling.")
     sac: SACConfig = Field(default_factory=SACConfig, description="The SAC learner.")
-
-    @model_validator(mode="after")
-    def _check_steps(self) -> RLConfig:
-        if self.steps % self.num_envs:
-            raise ValueError(
-                f"steps ({self.steps}) must be a multiple of num_envs ({self.num_envs}), "
-                f"e.g. {self.steps - self.steps % self.num_envs or self.num_envs}"
-            )
-        return self
 
     def fingerprint(self, resumable: frozenset[str] | None = None) -> dict[str, Any]:
         """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left out)."""

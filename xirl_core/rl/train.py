@@ -4,7 +4,9 @@
 Steps count single-env transitions: each iteration steps all ``num_envs`` envs once,
 stores their ``num_envs`` transitions, then makes ``num_envs * updates_per_step`` SAC
 updates (after the first ``seed_steps`` transitions, taken with uniform random
-actions; spec xirl.md, "SAC").
+actions). ``steps`` need not be a multiple of ``num_envs``: the last iteration keeps
+the transitions of the first envs only, as many as are left, so a run stops at exactly
+``steps`` (the others' episodes are cut off there, as every env's is at the end).
 
 Calling ``train_sac`` again on the same folder resumes from the last checkpoint:
 networks, optimisers, temperature, replay buffer, counters and RNG states come back;
@@ -293,15 +295,21 @@ class _Run:
             else:
                 actions = self.agent.act(collector.obs)
             trans, ended = collector.step(actions)
+            kept = min(n, c.steps - p.env_steps)
+            ended = [e for e in ended if e.env_index < kept]
             self.buffer.add(
-                trans.obs, trans.actions, trans.rewards, trans.next_obs, trans.terminated
+                trans.obs[:kept],
+                trans.actions[:kept],
+                trans.rewards[:kept],
+                trans.next_obs[:kept],
+                trans.terminated[:kept],
             )
             before = p.env_steps
-            p.env_steps += n
+            p.env_steps += kept
             p.episodes += len(ended)
             interval.episodes += ended
             if p.env_steps > c.seed_steps:
-                p.update_credit += n * c.updates_per_step
+                p.update_credit += kept * c.updates_per_step
                 todo = int(p.update_credit)
                 p.update_credit -= todo
                 for _ in range(todo):
