@@ -49,7 +49,8 @@ def test_collect_mp4_and_overwrite(tmp_path):
     ("args", "needles"),
     [
         (["--embodiments", "longstick,wheel"], ["--embodiments", "'wheel'", "allowed: gripper"]),
-        (["--num-demos", "-2"], ["--num-demos", "-2", "greater than or equal to 0"]),
+        (["--num-demos", "-2"], ["--num-demos", "-2", "greater than or equal to 1"]),
+        (["--num-demos", "0"], ["--num-demos", "0", "greater than or equal to 1"]),
         (["--valid-fraction", "1.5"], ["--valid-fraction", "1.5", "less than 1"]),
         (["--variant", "TestWind"], ["--variant", "TestWind", "allowed: Demo"]),
         (["--view", "top"], ["--view", "'top'", "'allo' or 'ego'"]),

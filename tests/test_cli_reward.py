@@ -68,6 +68,7 @@ def test_eval_alignment_without_goal_says_which_command(tiny_dataset, tmp_path):
         (["embed-goal", "/no/run"], "not a pretraining run"),
         (["embed-goal", "RUN", "--distance", "cosine"], "unknown distance 'cosine'"),
         (["eval-alignment", "RUN", "--split", "test"], "--split must be train or valid"),
+        (["eval-alignment", "RUN", "--rollouts", "-1"], "--rollouts must be at least 0"),
         (["eval-alignment", "RUN", "--embodiments", "mediumstick"], "'mediumstick' not found"),
         (["eval-alignment", "RUN", "--data", "/no/data"], "dataset folder not found"),
     ],

@@ -86,6 +86,9 @@ def test_resume_continues_to_more_steps(tmp_path):
     assert invoke("--embodiment", "longstick", "--out", str(out), *TINY).exit_code == 0
     again = invoke("--embodiment", "longstick", "--out", str(out), *TINY)
     assert again.exit_code == 1 and "already holds a run; add --resume" in again.stderr
+    other = invoke("--resume", "--out", str(out), "--set", "sac.lr=0.001")
+    assert other.exit_code == 1 and "holds a run with other settings" in other.stderr
+    assert "run:" not in other.stderr  # refused before the run is announced
     more = invoke("--resume", "--out", str(out), "--steps", "96", "--eval-every", "48")
     assert more.exit_code == 0, more.output
     steps = [r["step"] for r in read_metrics(out / "metrics.jsonl") if "eval/success" in r]

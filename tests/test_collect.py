@@ -365,7 +365,7 @@ def test_config_yaml_round_trip(tmp_path):
     ("key", "value", "allowed"),
     [
         ("embodiments", "gripper,wheel", "allowed: gripper, shortstick"),
-        ("num_demos", -1, "greater than or equal to 0"),
+        ("num_demos", 0, "greater than or equal to 1"),
         ("valid_fraction", 1.0, "less than 1"),
         ("variant", "TestWind", "allowed: Demo, TestLayout"),
         ("view", "top", "'allo' or 'ego'"),

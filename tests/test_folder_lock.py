@@ -153,7 +153,11 @@ def test_an_unwritable_place_is_one_line(tmp_path):
 
 
 # -- the commands ----------------------------------------------------------------------
-def test_train_rl_resume_into_a_held_folder_is_refused_and_writes_nothing(holder):
+@pytest.mark.parametrize(
+    "how", [["--resume"], ["--embodiment", "longstick"]], ids=["resume", "a second run"]
+)
+def test_train_rl_into_a_held_folder_names_the_holder_and_writes_nothing(holder, how):
+    """A second run into the folder is told who trains there, not to add --resume."""
     from xirl_cli.commands.train_rl import resolve_config
 
     out, proc = holder
@@ -162,7 +166,7 @@ def test_train_rl_resume_into_a_held_folder_is_refused_and_writes_nothing(holder
     config.save_yaml(out / "config.yaml")
     (out / "metrics.jsonl").write_text('{"step": 16, "train/updates": 1}\n')
     before = snapshot(out)
-    result = CliRunner().invoke(app, ["train-rl", "--resume", "--out", str(out)])
+    result = CliRunner().invoke(app, ["train-rl", *how, "--out", str(out)])
     assert result.exit_code == 1, result.output
     errors = errors_of(result)
     assert errors == [f"error: {held_message('train-rl', out, proc.pid)}"], result.stderr

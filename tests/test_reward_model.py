@@ -111,6 +111,19 @@ def test_refuses_a_checkpoint_changed_since_the_goal(run, tmp_path):
         load_reward(copy)
 
 
+def test_a_junk_goal_file_is_named_without_numpys_unsafe_hint(run, tmp_path):
+    import shutil
+
+    copy = tmp_path / "junk"
+    shutil.copytree(run, copy)
+    (copy / GOAL_FILE).write_bytes(b"not an array")
+    with pytest.raises(RewardError) as refused:
+        load_reward(copy)
+    message = str(refused.value)
+    assert f"{copy / GOAL_FILE} is not a plain numpy array" in message
+    assert "pickle" not in message and "redo it with `xirl embed-goal" in message
+
+
 def test_reward_kinds_registry_and_a_version_1_reward_file(run, tmp_path):
     """reward.json files written before reward kinds (version 1, no "kind") are
     distance-to-goal rewards and still load; an unknown kind is refused by name."""

@@ -3,6 +3,7 @@ bad grid files (nothing runs in this file)."""
 
 from __future__ import annotations
 
+import socket
 from pathlib import Path
 
 import pytest
@@ -204,6 +205,27 @@ def test_missing_grid_file_and_unknown_backend(tmp_path):
     assert result.exit_code == 1 and "unknown backend 'slurm'; known: local, ray" in result.stderr
 
 
+def test_jobs_below_one_is_refused(tmp_path):
+    out = tmp_path / "s"
+    result = CliRunner().invoke(app, ["sweep", str(TINY), "-o", str(out), "--jobs", "0"])
+    assert result.exit_code == 1
+    assert result.stderr == "error: --jobs must be at least 1, got 0\n"
+    assert not out.exists()
+
+
+def test_a_ray_address_where_nothing_listens_is_one_line(tmp_path):
+    pytest.importorskip("ray", reason="the ray extra: pip install -e '.[test,ray]'")
+    with socket.socket() as probe:  # a port that was free a moment ago: nothing listens
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    address = f"127.0.0.1:{port}"
+    args = ["sweep", str(TINY), "-o", str(tmp_path / "s"), "--backend", "ray"]
+    result = CliRunner().invoke(app, [*args, "--ray-address", address])
+    assert result.exit_code == 1
+    assert result.stderr.startswith(f"error: cannot reach the Ray cluster at {address}: ")
+    assert result.stderr.count("\n") == 1
+
+
 def test_one_driver_per_sweep_folder(tmp_path):
     fcntl = pytest.importorskip("fcntl")
     out = tmp_path / "sweep"
@@ -212,5 +234,6 @@ def test_one_driver_per_sweep_folder(tmp_path):
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
         result = CliRunner().invoke(app, ["sweep", str(TINY), "-o", str(out)])
     assert result.exit_code == 1
-    assert f"error: another xirl sweep is running in {out}" in result.stderr
+    assert result.stderr.startswith(f"error: another xirl sweep is running in {out}")
+    assert result.stderr.count("\n") == 1  # refused before the sweep is announced
     assert not (out / "sweep.json").exists()

@@ -57,7 +57,15 @@ def test_cli_writes_the_figure(dataset, tmp_path):
     assert out.is_file() and str(out) in result.stdout
 
 
-@pytest.mark.parametrize("args", [["/no/such/dataset"], ["{ds}", "--split", "test"]])
+def test_a_sample_past_the_last_demo_is_refused(dataset, tmp_path):
+    with pytest.raises(DatasetError, match=r"sample 9999 is past the last demo with states \("):
+        plot_dataset_heatmaps(dataset, tmp_path / "heat.png", sample=9999)
+    assert not (tmp_path / "heat.png").exists()
+
+
+@pytest.mark.parametrize(
+    "args", [["/no/such/dataset"], ["{ds}", "--split", "test"], ["{ds}", "--sample", "9999"]]
+)
 def test_cli_bad_dataset_is_one_line(dataset, tmp_path, args):
     args = [a.replace("{ds}", str(dataset)) for a in args]
     result = CliRunner().invoke(app, ["visualize", "dataset", *args, "-o", str(tmp_path / "h.png")])

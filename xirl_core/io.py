@@ -56,6 +56,20 @@ def npy_bytes(array: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
+def load_npy(path: Path) -> np.ndarray:
+    """``np.load`` without pickles. A file that is not a plain array is damaged or
+    foreign, so its error says that, not numpy's hint to load it "unsafely" with
+    ``allow_pickle`` (running whatever code the file holds)."""
+    try:
+        return np.load(path, allow_pickle=False)
+    except ValueError as exc:
+        if "pickle" not in str(exc):
+            raise
+        raise ValueError(
+            f"{path} is not a plain numpy array (damaged, or not written by xirl)"
+        ) from None
+
+
 def read_jsonl(path: Path) -> list[dict[str, Any]]:
     """Every record of a JSON-lines file (none if it does not exist); a torn last line
     (a crash while appending) is skipped rather than failing the reader."""

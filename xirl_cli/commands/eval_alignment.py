@@ -44,6 +44,8 @@ def eval_alignment(
             fail(f"--split must be train or valid, got {split!r}")
         if max_videos < 2:
             fail(f"--max-videos must be at least 2, got {max_videos}")
+        if rollouts < 0:
+            fail(f"--rollouts must be at least 0 (0: no rollouts), got {rollouts}")
         chosen = None
         if embodiments:
             try:  # any category folder of the dataset; evaluate_encoder says which it has
@@ -60,7 +62,7 @@ def eval_alignment(
                 split=split,
                 embodiments=chosen,
                 max_videos=max_videos,
-                rollouts=max(rollouts, 0),
+                rollouts=rollouts,
                 device=resolve_device(device),
                 on_progress=lambda text: status.update(text),
             )

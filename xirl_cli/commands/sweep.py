@@ -20,6 +20,7 @@ from rich.table import Table
 
 from xirl_cli.errors import user_errors
 from xirl_cli.runs import EXIT_INTERRUPTED, terminate_as_interrupt
+from xirl_core.folder_lock import check_unlocked
 from xirl_core.sweep.grid import STAGE_NAMES, load_grid
 
 STATUS_STYLE = {"done": "green", "partial": "yellow", "todo": "default"}
@@ -123,7 +124,9 @@ def sweep(
             print_plan(work, status)
             return
         from xirl_core.sweep import make_backend, run_sweep
+        from xirl_core.sweep.runner import LOCK_NAME
 
+        check_unlocked(plan.out, "sweep", LOCK_NAME)  # before a backend starts, or a line
         runner = make_backend(backend, jobs, ray_address)
         todo = sum(s != "done" for s in status.values())
         sliced = f" (--only: {len(work.cells)} of {len(plan.cells)})" if only else ""

@@ -108,15 +108,18 @@ def train_rl(
         )  # fmt: skip
         name = reward or "env"
         run_dir = out if out is not None else default_out(name, config.embodiment, config.seed)
+        # A run in progress is named first: --resume would be refused as well.
+        check_unlocked(run_dir, "train-rl")
         refuse_existing(run_dir, resume)
-        check_unlocked(run_dir, "train-rl")  # before the run is announced
-        shown = f"{config.embodiment}, reward {config.reward}, {config.steps} steps"
-        typer.echo(f"run: {run_dir}  ({shown}, preset {config.preset or 'none'})", err=True)
         from xirl_core.rl import train_sac  # torch loads only now
+
+        def started() -> None:  # once train_sac's checks passed: a refusal is its line only
+            shown = f"{config.embodiment}, reward {config.reward}, {config.steps} steps"
+            typer.echo(f"run: {run_dir}  ({shown}, preset {config.preset or 'none'})", err=True)
 
         progress = RLProgress(config.steps, console)
         with interruptible("train-rl", run_dir, progress.bar):
-            train_sac(config, run_dir, on_log=progress)
+            train_sac(config, run_dir, on_log=progress, on_start=started)
     print_summary(run_dir)
 
 

@@ -73,7 +73,7 @@ class CollectConfig(XirlConfig):
         "mediumstick, longstick).",
     )
     num_demos: int = Field(
-        1000, ge=0, description="Demos per embodiment (train and valid together)."
+        1000, ge=1, description="Demos per embodiment (train and valid together)."
     )
     valid_fraction: float = Field(
         0.1, ge=0.0, lt=1.0, description="Share of each embodiment's demos put in valid/."

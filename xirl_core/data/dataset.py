@@ -25,6 +25,7 @@ from xirl_core.config.fields import SPLITS
 from xirl_core.data import frames as codec
 from xirl_core.data.store import ACTIONS_FILE, REWARDS_FILE, STATES_FILE
 from xirl_core.errors import DatasetError
+from xirl_core.io import load_npy
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,7 @@ class VideoRecord:
             return None
         path = self.extras_dir / name  # type: ignore[operator]
         try:
-            array = np.load(path, allow_pickle=False)
+            array = load_npy(path)
         except (OSError, ValueError) as exc:
             raise DatasetError(f"cannot read {path}: {exc}") from exc
         if array.ndim == 0 or array.shape[0] != rows:

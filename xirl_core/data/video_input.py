@@ -18,6 +18,7 @@ import numpy as np
 from xirl_core.data import frames as codec
 from xirl_core.data.store import REWARDS_FILE
 from xirl_core.errors import DatasetError
+from xirl_core.io import load_npy
 
 
 @dataclass(frozen=True)
@@ -105,7 +106,7 @@ def _read_rewards(folder: Path, num_frames: int) -> np.ndarray | None:
     if not path.is_file():
         return None
     try:
-        rewards = np.load(path, allow_pickle=False)
+        rewards = load_npy(path)
     except (OSError, ValueError) as exc:
         raise DatasetError(f"cannot read {path}: {' '.join(str(exc).split())}") from exc
     steps = num_frames - 1

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from xirl_core.errors import RewardError
-from xirl_core.io import atomic_write_bytes, npy_bytes
+from xirl_core.io import atomic_write_bytes, load_npy, npy_bytes
 from xirl_core.models.embedder import Embedder
 from xirl_core.reward.distances import DISTANCES
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, file_sha256
@@ -168,7 +168,7 @@ class GoalDistance(RewardKind):
     def load(
         self, run: Path, info: dict[str, Any], embedder: Embedder, render_size: RenderSize
     ) -> RewardModel:
-        goal = np.load(run / info.get("goal_file", GOAL_FILE), allow_pickle=False)
+        goal = load_npy(run / info.get("goal_file", GOAL_FILE))
         scale, distance = float(info["distance_scale"]), str(info["distance"])
         return GoalDistanceReward(embedder, goal, scale, distance, render_size)
 

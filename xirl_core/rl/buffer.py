@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from xirl_core.errors import XirlError
+from xirl_core.io import load_npy
 
 FIELDS: tuple[str, ...] = ("obs", "actions", "rewards", "next_obs", "terminated")
 META_FILE = "buffer.json"
@@ -134,7 +135,7 @@ class ReplayBuffer:
             buf = cls(meta["capacity"], meta["obs_dim"], meta["action_dim"])
             size = int(meta["size"])
             for name in FIELDS:
-                data = np.load(folder / f"{name}.npy", allow_pickle=False)
+                data = load_npy(folder / f"{name}.npy")
                 if data.shape != (size, *buf.arrays[name].shape[1:]):
                     raise ValueError(f"{name}.npy has shape {data.shape}")
                 buf.arrays[name][:size] = data

@@ -331,12 +331,15 @@ def train_sac(
     out_dir: Path,
     reward_model: FrameReward | None = None,
     on_log: LogCallback | None = None,
+    on_start: Callable[[], None] | None = None,
 ) -> Path:
     """Train (or resume) the run of ``config`` in ``out_dir``; return ``out_dir``.
 
     ``reward_model`` serves the learned kinds (else ``config.reward_run`` is loaded);
-    ``on_log`` receives every metrics record as it is written. A finished run called
-    again with the same ``steps`` writes nothing; with more steps it trains on.
+    ``on_log`` receives every metrics record as it is written; ``on_start`` is called
+    once every check passed and the checkpoint (if any) is loaded, so that a caller
+    announces a run only when it is going to train. A finished run called again with
+    the same ``steps`` writes nothing; with more steps it trains on.
     """
     out_dir = Path(out_dir)
     # All three fail before any file is written: the folder is made only under its lock.
@@ -349,6 +352,8 @@ def train_sac(
         run = _Run(config, out_dir, reward, on_log)
         try:
             resumed_from = run.progress.env_steps if run.restore() else None
+            if on_start is not None:
+                on_start()
             if run.finished():
                 return out_dir
             run.metadata(finished=False, resumed_from=resumed_from)

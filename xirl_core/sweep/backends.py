@@ -27,6 +27,7 @@ import math
 import multiprocessing
 import os
 import signal
+import socket
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -38,6 +39,9 @@ from xirl_core.sweep.cells import STOP_GRACE_S, execute_cell
 from xirl_core.sweep.grid import Resources
 
 Result = dict[str, Any]
+# How long a Ray address may take to accept a connection: a cluster's head answers in
+# milliseconds, a far one in well under a second.
+RAY_CONNECT_TIMEOUT_S = 5.0
 
 
 class Backend(Protocol):
@@ -187,6 +191,7 @@ class RayBackend:
         self.jobs = jobs
         self.started = False
         if not ray.is_initialized():
+            _check_reachable(address or os.environ.get("RAY_ADDRESS"))
             try:
                 if address:
                     ray.init(address=address)
@@ -233,8 +238,32 @@ class RayBackend:
             self.ray.shutdown()
 
 
+def _check_reachable(address: str | None) -> None:
+    """Refuse a Ray address ``HOST:PORT`` (or ``ray://HOST:PORT``) where nothing accepts a
+    connection within ``RAY_CONNECT_TIMEOUT_S``: ``ray.init`` would retry for minutes,
+    printing warnings, before it gives up. ``auto``, ``local`` and no address (a local
+    instance) are Ray's to resolve."""
+    if address is None:
+        return
+    target = address.removeprefix("ray://")
+    host, sep, port = target.rpartition(":")
+    if not sep or target in ("auto", "local"):
+        return
+    if not port.isdigit():
+        raise XirlError(f"invalid Ray address {address!r}: expected HOST:PORT")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), RAY_CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        why = exc.strerror or str(exc) or type(exc).__name__
+        raise XirlError(
+            f"cannot reach the Ray cluster at {address}: {why} (is `ray start --head` "
+            "running there?)"
+        ) from None
+
+
 BACKENDS: dict[str, Callable[..., Backend]] = {
-    "local": lambda jobs=None, address=None: LocalBackend(jobs or 1),
+    "local": lambda jobs=None, address=None: LocalBackend(1 if jobs is None else jobs),
     "ray": lambda jobs=None, address=None: RayBackend(address, jobs),
 }
 
@@ -245,4 +274,6 @@ def make_backend(name: str, jobs: int | None = None, address: str | None = None)
         raise XirlError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}")
     if address is not None and name != "ray":
         raise XirlError("--ray-address is for --backend ray")
+    if jobs is not None and jobs < 1:
+        raise XirlError(f"--jobs must be at least 1, got {jobs}")
     return BACKENDS[name](jobs=jobs, address=address)

@@ -87,7 +87,8 @@ def plot_dataset_heatmaps(
     """Draw the figure for ``dataset`` into ``out`` (format from its extension); returns ``out``.
 
     ``sample`` picks which demo of each embodiment (in listing order) draws the path.
-    Raises ``DatasetError`` when no video of the dataset has a ``states.npy``.
+    Raises ``DatasetError`` when no video of the dataset has a ``states.npy``, or an
+    embodiment has no demo ``sample``.
     """
     records = list_videos(dataset, split=split)
     by_emb: dict[str, list[VideoRecord]] = {}
@@ -101,13 +102,19 @@ def plot_dataset_heatmaps(
             f"no states.npy in any video of {dataset}: heat maps need the per-frame states "
             "that xirl collect writes (datasets of frames only cannot be plotted)"
         )
+    short = {emb: len(recs) for emb, recs in by_emb.items() if sample >= len(recs)}
+    if short:  # a path of another demo than the one asked for would mislead
+        counts = ", ".join(f"{emb} has {n}" for emb, n in short.items())
+        raise DatasetError(
+            f"sample {sample} is past the last demo with states ({counts}; the first is 0)"
+        )
     rows = len(by_emb)
     fig, axes = plt.subplots(rows, 3, figsize=(7.5, 2.6 * rows), squeeze=False)
     for row, (emb, recs) in enumerate(by_emb.items()):
         robot, debris = positions(recs)
         _heat(axes[row, 0], robot, bins, "agent")
         _heat(axes[row, 1], debris, bins, "debris")
-        chosen = recs[min(sample, len(recs) - 1)]
+        chosen = recs[sample]
         _path(axes[row, 2], chosen.load_states(), f"demo {chosen.split}/{chosen.video_id}")
         axes[row, 0].set_ylabel(f"{emb}\n({len(recs)} demos)", fontsize=9)
     fig.tight_layout()
