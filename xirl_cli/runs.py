@@ -23,6 +23,7 @@ from rich.progress import (
 )
 
 from xirl_cli.errors import fail
+from xirl_core.folder_kinds import refuse_other_kind
 
 EXIT_INTERRUPTED = 130  # the shell's convention for a run ended by SIGINT (128 + 2)
 CONFIG_FILE = "config.yaml"
@@ -69,10 +70,12 @@ class RunBar:
             self.progress.stop()
 
 
-def resume_base(out: Path | None, preset: str | None) -> Path:
-    """The run folder ``--resume`` continues; refuses what cannot be resumed."""
+def resume_base(out: Path | None, preset: str | None, kind: str) -> Path:
+    """The run folder ``--resume`` continues, one of ``kind`` (``xirl_core.folder_kinds``);
+    refuses what cannot be resumed."""
     if out is None:
         fail("--resume needs --out, the run folder to continue")
+    refuse_other_kind(out, kind)
     if not (out / CONFIG_FILE).is_file():
         fail(f"nothing to resume: {out} holds no run (no {CONFIG_FILE})")
     if preset is not None:

@@ -27,6 +27,7 @@ from xirl_cli.runs import (
 )
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, default_preset, pretrain_preset
+from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.run_names import pretrain_run_name
 
 
@@ -145,7 +146,7 @@ def pretrain(
     console = Console(stderr=True)
     with user_errors(as_settings=True):
         flags = shorthand_layer(data, holdout, embodiments, algo, max_iters, device)
-        resume_from = resume_base(out, preset) if resume else None
+        resume_from = resume_base(out, preset, PRETRAINING_RUN) if resume else None
         config = resolve_config(preset, config_file, flags, sets or [], resume_from)
         run_dir = out if out is not None else default_out(config)
         refuse_existing(run_dir, resume)

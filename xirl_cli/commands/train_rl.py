@@ -29,6 +29,7 @@ from xirl_cli.runs import (
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import RLConfig, rl_preset_layer
+from xirl_core.folder_kinds import RL_RUN
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.run_names import rl_run_name
 
@@ -141,7 +142,7 @@ def resolve_config(
 ) -> RLConfig:
     """Preset (or the resumed run's config), file, flags, then --set."""
     if resume:
-        base = read_yaml_layer(resume_base(out, preset) / "config.yaml")
+        base = read_yaml_layer(resume_base(out, preset, RL_RUN) / "config.yaml")
     else:
         if embodiment is None:
             fail("--embodiment is required (gripper, shortstick, mediumstick, longstick)")

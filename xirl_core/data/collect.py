@@ -39,7 +39,9 @@ from xirl_core.data.rollout import make_collect_env, run_episode
 from xirl_core.data.seeding import attempt_seeds, split_of
 from xirl_core.data.store import FAILED_DIR, DemoInfo, DemoStore, FailedDemo
 from xirl_core.errors import CollectError
+from xirl_core.folder_kinds import DATASET, NAMED, folder_kind
 from xirl_core.folder_lock import folder_lock
+from xirl_core.io import is_temp_name
 from xirl_core.orphans import exit_with_parent
 from xmagical.experts import Policy, make_policy
 
@@ -269,6 +271,12 @@ def _check_or_wipe(root: Path, settings: dict[str, Any], overwrite: bool) -> Non
                 f"{root} holds demos but no dataset.json (not made by xirl collect); "
                 "choose another folder or set overwrite (--overwrite) to replace them"
             )
+        own = {LOCK_NAME, FAILED_DIR, *SPLITS}  # what a collect writes (and a crash leaves)
+        if any(p.name not in own and not is_temp_name(p.name) for p in root.iterdir()):
+            raise CollectError(
+                f"{root} is not empty and is not a dataset (no dataset.json); choose another "
+                "folder or set overwrite (--overwrite) to write the dataset beside its files"
+            )
         return
     diff = settings_diff(old["settings"], settings)
     if diff:
@@ -306,6 +314,9 @@ def collect_dataset(
     what is on disk. ``on_event`` is called in the calling process once per demo.
     """
     root = Path(config.out)
+    kind = folder_kind(root)
+    if kind not in (None, DATASET):  # even with --overwrite: it is no dataset to replace
+        raise CollectError(f"{root} is {NAMED[kind]}, not a dataset; collect into another folder")
     _check_policy(config)
     settings = config.generator_settings()
     _make_writable_folder(root)

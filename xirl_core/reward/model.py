@@ -29,6 +29,7 @@ import numpy as np
 import torch
 
 from xirl_core.errors import RewardError
+from xirl_core.folder_kinds import PRETRAINING_RUN, refuse_other_kind
 from xirl_core.io import atomic_write_bytes, load_npy, npy_bytes
 from xirl_core.models.embedder import Embedder
 from xirl_core.reward.distances import DISTANCES
@@ -226,6 +227,7 @@ REWARD_KINDS: dict[str, RewardKind] = {
 def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardModel:
     """The reward of a pretraining run whose goal ``xirl embed-goal`` has embedded."""
     run = Path(run_dir)
+    refuse_other_kind(run, PRETRAINING_RUN, RewardError)  # else "embed its goal first"
     path = run / REWARD_FILE
     if not path.is_file():
         raise RewardError(

@@ -33,6 +33,7 @@ import torch
 from xirl_core.config.collect import CHECKPOINT_PREFIX, is_checkpoint_policy
 from xirl_core.config.rl import RLConfig
 from xirl_core.errors import RunError, XirlError
+from xirl_core.folder_kinds import RL_RUN, refuse_other_kind
 from xirl_core.rl.checkpoint import LATEST
 from xirl_core.rl.networks import SquashedGaussianActor
 from xirl_core.rl.run_folder import CHECKPOINT_DIR, CONFIG_FILE
@@ -101,6 +102,7 @@ def locate_checkpoint(path: str | Path) -> PolicyCheckpoint:
             f"{given} is not an RL run: no {CONFIG_FILE} in "
             f"{' or '.join(str(c) for c in candidates)} (expected a train_sac run folder)"
         )
+    refuse_other_kind(run_dir, RL_RUN, RunError)
     try:
         config = RLConfig.load_yaml(run_dir / CONFIG_FILE)
     except Exception as exc:  # XirlError or a pydantic ValidationError

@@ -25,6 +25,7 @@ import xirl_core
 from xirl_core.config.base import settings_diff
 from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig
 from xirl_core.errors import XirlError
+from xirl_core.folder_kinds import RL_RUN, refuse_other_kind
 from xirl_core.folder_lock import has_entries
 from xirl_core.io import atomic_write_json
 
@@ -40,6 +41,7 @@ def check_run_dir(out_dir: Path, config: RLConfig) -> bool:
     out_dir = Path(out_dir)
     cfg_path = out_dir / CONFIG_FILE
     if cfg_path.exists():
+        refuse_other_kind(out_dir, RL_RUN)
         saved = RLConfig.load_yaml(cfg_path)
         changed = settings_diff(saved.fingerprint(), config.fingerprint())
         if changed:

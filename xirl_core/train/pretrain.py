@@ -216,7 +216,7 @@ def _check_folder(run: Path, config: PretrainConfig) -> None:
     """Refuse a folder holding another run, or a run already past ``max_iters``."""
     path = run / rf.CONFIG_FILE
     if path.is_file():
-        old = PretrainConfig.load_yaml(path)
+        old = rf.load_config(run)  # which refuses an RL run's folder by name
         diff = settings_diff(old.fingerprint(), config.fingerprint())
         if diff:
             raise RunError(

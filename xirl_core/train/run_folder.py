@@ -27,6 +27,7 @@ import torch
 
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.errors import RunError
+from xirl_core.folder_kinds import PRETRAINING_RUN, refuse_other_kind
 from xirl_core.io import atomic_write_bytes, atomic_write_json, read_jsonl
 from xirl_core.models.embedder import Embedder
 from xirl_core.train.factory import build_encoder
@@ -68,6 +69,7 @@ def model_checkpoint(run_dir: Path) -> Path | None:
 
 
 def load_config(run_dir: Path) -> PretrainConfig:
+    refuse_other_kind(run_dir, PRETRAINING_RUN, RunError)
     path = Path(run_dir) / CONFIG_FILE
     if not path.is_file():
         raise RunError(f"not a pretraining run (no {CONFIG_FILE}): {run_dir}")
@@ -75,6 +77,7 @@ def load_config(run_dir: Path) -> PretrainConfig:
 
 
 def load_metadata(run_dir: Path) -> dict[str, Any]:
+    refuse_other_kind(run_dir, PRETRAINING_RUN, RunError)  # an RL run has one too
     path = Path(run_dir) / METADATA_FILE
     try:
         return json.loads(path.read_text(encoding="utf-8"))
