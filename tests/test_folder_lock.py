@@ -21,7 +21,13 @@ from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.errors import RunError, XirlError
-from xirl_core.folder_lock import LOCK_NAME, check_unlocked, folder_lock, has_entries
+from xirl_core.folder_lock import (
+    LOCK_NAME,
+    check_unlocked,
+    folder_lock,
+    has_entries,
+    wait_unlocked,
+)
 from xirl_core.sweep.runner import LOCK_NAME as SWEEP_LOCK
 from xirl_core.train import run_folder as rf
 from xirl_core.train.pretrain import _Trainer, pretrain
@@ -147,7 +153,11 @@ def test_an_unwritable_place_is_one_line(tmp_path):
 
 
 # -- the commands ----------------------------------------------------------------------
-def test_train_rl_resume_into_a_held_folder_is_refused_and_writes_nothing(holder):
+@pytest.mark.parametrize(
+    "how", [["--resume"], ["--embodiment", "longstick"]], ids=["resume", "a second run"]
+)
+def test_train_rl_into_a_held_folder_names_the_holder_and_writes_nothing(holder, how):
+    """A second run into the folder is told who trains there, not to add --resume."""
     from xirl_cli.commands.train_rl import resolve_config
 
     out, proc = holder
@@ -156,7 +166,7 @@ def test_train_rl_resume_into_a_held_folder_is_refused_and_writes_nothing(holder
     config.save_yaml(out / "config.yaml")
     (out / "metrics.jsonl").write_text('{"step": 16, "train/updates": 1}\n')
     before = snapshot(out)
-    result = CliRunner().invoke(app, ["train-rl", "--resume", "--out", str(out)])
+    result = CliRunner().invoke(app, ["train-rl", *how, "--out", str(out)])
     assert result.exit_code == 1, result.output
     errors = errors_of(result)
     assert errors == [f"error: {held_message('train-rl', out, proc.pid)}"], result.stderr
@@ -255,3 +265,24 @@ def test_collect_into_a_held_dataset_folder_is_refused(tmp_path):
         assert result.exit_code == 1, result.output
         assert errors_of(result) == [f"error: {held_message('collect', out, os.getpid())}"]
         assert {p.name for p in out.iterdir()} == {collect_mod.LOCK_NAME}
+
+
+def test_wait_unlocked_takes_the_folder_once_its_holder_exits(holder):
+    folder, proc = holder
+    heard = []
+
+    def on_wait(line: str) -> None:  # the holder exits as soon as the wait is announced
+        heard.append(line)
+        proc.kill()
+
+    wait_unlocked(folder, "train-rl", 120, on_wait=on_wait)
+    assert heard == [f"waiting up to 120 s: {held_message('train-rl', folder, proc.pid)}"]
+    with folder_lock(folder, "train-rl"):  # free now
+        pass
+
+
+def test_wait_unlocked_refuses_a_folder_still_held_at_its_deadline(holder):
+    folder, proc = holder
+    with pytest.raises(XirlError) as refused:
+        wait_unlocked(folder, "train-rl", 0)
+    assert str(refused.value) == held_message("train-rl", folder, proc.pid)

@@ -29,6 +29,7 @@ from xirl_cli.runs import (
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import RLConfig, rl_preset_layer
+from xirl_core.folder_kinds import RL_RUN
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.run_names import rl_run_name
 
@@ -108,15 +109,18 @@ def train_rl(
         )  # fmt: skip
         name = reward or "env"
         run_dir = out if out is not None else default_out(name, config.embodiment, config.seed)
+        # A run in progress is named first: --resume would be refused as well.
+        check_unlocked(run_dir, "train-rl")
         refuse_existing(run_dir, resume)
-        check_unlocked(run_dir, "train-rl")  # before the run is announced
-        shown = f"{config.embodiment}, reward {config.reward}, {config.steps} steps"
-        typer.echo(f"run: {run_dir}  ({shown}, preset {config.preset or 'none'})", err=True)
         from xirl_core.rl import train_sac  # torch loads only now
+
+        def started() -> None:  # once train_sac's checks passed: a refusal is its line only
+            shown = f"{config.embodiment}, reward {config.reward}, {config.steps} steps"
+            typer.echo(f"run: {run_dir}  ({shown}, preset {config.preset or 'none'})", err=True)
 
         progress = RLProgress(config.steps, console)
         with interruptible("train-rl", run_dir, progress.bar):
-            train_sac(config, run_dir, on_log=progress)
+            train_sac(config, run_dir, on_log=progress, on_start=started)
     print_summary(run_dir)
 
 
@@ -138,7 +142,7 @@ def resolve_config(
 ) -> RLConfig:
     """Preset (or the resumed run's config), file, flags, then --set."""
     if resume:
-        base = read_yaml_layer(resume_base(out, preset) / "config.yaml")
+        base = read_yaml_layer(resume_base(out, preset, RL_RUN) / "config.yaml")
     else:
         if embodiment is None:
             fail("--embodiment is required (gripper, shortstick, mediumstick, longstick)")

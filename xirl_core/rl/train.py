@@ -4,7 +4,9 @@
 Steps count single-env transitions: each iteration steps all ``num_envs`` envs once,
 stores their ``num_envs`` transitions, then makes ``num_envs * updates_per_step`` SAC
 updates (after the first ``seed_steps`` transitions, taken with uniform random
-actions; spec xirl.md, "SAC").
+actions). ``steps`` need not be a multiple of ``num_envs``: the last iteration keeps
+the transitions of the first envs only, as many as are left, so a run stops at exactly
+``steps`` (the others' episodes are cut off there, as every env's is at the end).
 
 Calling ``train_sac`` again on the same folder resumes from the last checkpoint:
 networks, optimisers, temperature, replay buffer, counters and RNG states come back;
@@ -293,15 +295,21 @@ class _Run:
             else:
                 actions = self.agent.act(collector.obs)
             trans, ended = collector.step(actions)
+            kept = min(n, c.steps - p.env_steps)
+            ended = [e for e in ended if e.env_index < kept]
             self.buffer.add(
-                trans.obs, trans.actions, trans.rewards, trans.next_obs, trans.terminated
+                trans.obs[:kept],
+                trans.actions[:kept],
+                trans.rewards[:kept],
+                trans.next_obs[:kept],
+                trans.terminated[:kept],
             )
             before = p.env_steps
-            p.env_steps += n
+            p.env_steps += kept
             p.episodes += len(ended)
             interval.episodes += ended
             if p.env_steps > c.seed_steps:
-                p.update_credit += n * c.updates_per_step
+                p.update_credit += kept * c.updates_per_step
                 todo = int(p.update_credit)
                 p.update_credit -= todo
                 for _ in range(todo):
@@ -323,12 +331,15 @@ def train_sac(
     out_dir: Path,
     reward_model: FrameReward | None = None,
     on_log: LogCallback | None = None,
+    on_start: Callable[[], None] | None = None,
 ) -> Path:
     """Train (or resume) the run of ``config`` in ``out_dir``; return ``out_dir``.
 
     ``reward_model`` serves the learned kinds (else ``config.reward_run`` is loaded);
-    ``on_log`` receives every metrics record as it is written. A finished run called
-    again with the same ``steps`` writes nothing; with more steps it trains on.
+    ``on_log`` receives every metrics record as it is written; ``on_start`` is called
+    once every check passed and the checkpoint (if any) is loaded, so that a caller
+    announces a run only when it is going to train. A finished run called again with
+    the same ``steps`` writes nothing; with more steps it trains on.
     """
     out_dir = Path(out_dir)
     # All three fail before any file is written: the folder is made only under its lock.
@@ -341,6 +352,8 @@ def train_sac(
         run = _Run(config, out_dir, reward, on_log)
         try:
             resumed_from = run.progress.env_steps if run.restore() else None
+            if on_start is not None:
+                on_start()
             if run.finished():
                 return out_dir
             run.metadata(finished=False, resumed_from=resumed_from)
