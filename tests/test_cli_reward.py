@@ -78,3 +78,40 @@ def test_errors_are_one_line(trained, args, message):
     assert result.exit_code == 1, result.output
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and message in errors[0]
+
+
+def test_eval_alignment_scenes_on_an_xmagical_dataset(tmp_path):
+    """``--scenes``: a finish margin per body in the table and the JSON."""
+    data = tmp_path / "ds"
+    collect = [
+        "collect", "--embodiments", "longstick,gripper", "--out", str(data),
+        "--image-size", "32", "--policy", "random", "--max-steps", "6", "--num-demos", "4",
+        "--valid-fraction", "0.25",
+    ]  # fmt: skip
+    assert invoke(*collect).exit_code == 0
+    config = tiny_config(data, max_iters=2).to_dict()
+    config["data"]["holdout"] = "gripper"
+    run = pretrain(PretrainConfig.model_validate(config), tmp_path / "run")
+    assert invoke("embed-goal", str(run)).exit_code == 0
+    out = tmp_path / "scenes.json"
+    args = ["eval-alignment", str(run), "--rollouts", "0", "--scenes", "--json", str(out)]
+    result = invoke(*args)
+    assert result.exit_code == 0, result.output
+    scenes = json.loads(out.read_text())["scenes"]
+    assert list(scenes) == ["gripper", "longstick"]
+    for body, entry in scenes.items():
+        worst, best = entry["worst_finished"]["reward"], entry["best_unfinished"]["reward"]
+        assert entry["finish_margin"] == pytest.approx(worst - best)
+        rows = [
+            line for line in result.stdout.splitlines() if entry["worst_finished"]["name"] in line
+        ]
+        assert any(f"{entry['finish_margin']:+.3f}" in line and body in line for line in rows)
+
+
+def test_eval_alignment_scenes_need_a_goal_and_xmagical(trained, tiny_dataset, tmp_path):
+    assert invoke("embed-goal", str(trained)).exit_code == 0
+    result = invoke("eval-alignment", str(trained), "--rollouts", "0", "--scenes")
+    assert result.exit_code == 1 and "not an X-MAGICAL dataset" in result.stderr
+    bare = pretrain(tiny_config(tiny_dataset, max_iters=1), tmp_path / "bare")
+    result = invoke("eval-alignment", str(bare), "--rollouts", "0", "--scenes")
+    assert result.exit_code == 1 and f"run `xirl embed-goal {bare}` first" in result.stderr

@@ -125,6 +125,24 @@ class Embodiment:
         """Embodiment-specific entries appended to the state vector."""
         return []
 
+    def moving_parts(self) -> list[pm.Body]:
+        """The bodies that move rigidly with the robot when it is placed by hand."""
+        return [self.body, self.control_body]
+
+    def place(self, x: float, y: float, angle: float) -> None:
+        """Moves the robot, at rest, rigidly to this pose (for scenes placed by hand)."""
+        turn = angle - self.body.angle
+        c, s = math.cos(turn), math.sin(turn)
+        x0, y0 = self.body.position
+        for body in self.moving_parts():
+            dx, dy = body.position.x - x0, body.position.y - y0
+            body.position = (x + c * dx - s * dy, y + s * dx + c * dy)
+            body.angle += turn
+            body.velocity, body.angular_velocity = (0.0, 0.0), 0.0
+        for eye in self.eyes:  # shapeless: only their angle (the pupils) follows
+            eye.angle += turn
+            eye.angular_velocity = 0.0
+
     # -- drawing -----------------------------------------------------------------------
     def polygons(self) -> list[Polygon]:
         return self._body_polygons() + self._eye_polygons()
@@ -303,6 +321,9 @@ class Gripper(Embodiment):
             rate = FINGER_GAIN * (rel + side * self.grip_target)
             rate = min(max(rate, -FINGER_MAX_RATE), FINGER_MAX_RATE)
             motor.rate = 0.0 if abs(rate) < FINGER_DEAD_BAND else rate
+
+    def moving_parts(self) -> list[pm.Body]:
+        return [*super().moving_parts(), *self.fingers]
 
     def finger_width(self) -> float:
         """1 when open, 0 when closed: the angle between the fingers over 45 degrees."""

@@ -203,6 +203,26 @@ class SweepToTopEnv(gym.Env):
             raise XMagicalError(f"action must be finite, got {arr.tolist()}")
         return np.clip(arr, -1.0, 1.0)
 
+    def place(
+        self, debris_xy: list[tuple[float, float]], robot_pose: tuple[float, float, float]
+    ) -> None:
+        """Sets the scene by hand: debris at ``debris_xy`` (angle 0), the robot at
+        ``robot_pose`` (x, y, angle; 0 faces the goal), everything at rest. For probing
+        what a reward pays for in chosen states; nothing is stepped, so overlaps are
+        the caller's to avoid. The observation, render and ``eval_score`` follow."""
+        if self.space is None or self.robot is None:
+            raise XMagicalError("call reset() before place()")
+        if len(debris_xy) != len(self.debris):
+            raise XMagicalError(f"place() needs {len(self.debris)} debris positions")
+        for debris, xy in zip(self.debris, debris_xy, strict=True):
+            debris.body.position = xy
+            debris.body.angle = 0.0
+            debris.body.velocity, debris.body.angular_velocity = (0.0, 0.0), 0.0
+        self.robot.place(*robot_pose)
+        # The goal test reads the shapes' boxes, and queries the space's index.
+        for body in [*(d.body for d in self.debris), *self.robot.moving_parts()]:
+            self.space.reindex_shapes_for_body(body)
+
     def eval_score(self) -> float:
         """Fraction of debris entirely inside the goal zone."""
         return sum(d.in_goal() for d in self.debris) / len(self.debris)

@@ -32,6 +32,15 @@ def eval_alignment(
         Path | None, typer.Option("--json", help="Also write the figures as JSON here.")
     ] = None,
     device: Annotated[str, typer.Option(help="auto, cpu or cuda.")] = "cpu",
+    scenes: Annotated[
+        bool,
+        typer.Option(
+            "--scenes",
+            help="Also score hand-placed scenes (2 of 3 blocks in, all 3 in) and print "
+            "each body's finish margin: worst finished minus best unfinished reward "
+            "(positive: the reward's optimum is the task). Needs `xirl embed-goal`.",
+        ),
+    ] = False,
 ) -> None:
     """Does the embedding follow task progress? Kendall's tau and more, per embodiment.
 
@@ -65,11 +74,15 @@ def eval_alignment(
                 rollouts=rollouts,
                 device=resolve_device(device),
                 on_progress=lambda text: status.update(text),
+                scenes=scenes,
             )
         if json_path is not None:
             write_report(report, json_path)
     # A table of ten columns needs more than the 80 a pipe is given by default.
-    Console(width=None if sys.stdout.isatty() else 120).print(report_table(report))
+    out = Console(width=None if sys.stdout.isatty() else 120)
+    out.print(report_table(report))
+    if report.get("scenes"):
+        out.print(scenes_table(report))
     if not report["has_reward"]:
         typer.echo(f"(no reward figures: run `xirl embed-goal {run_dir}` first)")
     if json_path is not None:
@@ -99,5 +112,22 @@ def report_table(report: dict[str, Any]) -> Table:
         ]
         table.add_row(
             f"{emb}{mark}", str(entry["videos"]), *("-" if c is None else f"{c:.3f}" for c in cells)
+        )
+    return table
+
+
+def scenes_table(report: dict[str, Any]) -> Table:
+    table = Table(title="finish margin: worst finished scene minus best unfinished scene")
+    table.add_column("embodiment")
+    table.add_column("margin", justify="right")
+    table.add_column("worst finished (3 of 3 in)")
+    table.add_column("best unfinished")
+    for emb, entry in report["scenes"].items():
+        worst, best = entry["worst_finished"], entry["best_unfinished"]
+        table.add_row(
+            emb,
+            f"{entry['finish_margin']:+.3f}",
+            f"{worst['reward']:+.3f} {worst['name']}",
+            f"{best['reward']:+.3f} {best['name']}",
         )
     return table

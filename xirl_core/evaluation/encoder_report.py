@@ -25,11 +25,13 @@ from typing import Any
 import numpy as np
 import torch
 
+import xmagical
 from xirl_core.data.dataset import VideoRecord, list_embodiments, list_videos
 from xirl_core.data.manifest import read_manifest
-from xirl_core.errors import DatasetError
+from xirl_core.errors import DatasetError, RewardError
 from xirl_core.evaluation.alignment import alignment_scores
 from xirl_core.evaluation.reward_check import correlations, demo_frames, noisy_rollouts
+from xirl_core.evaluation.scenes import check_scenes
 from xirl_core.io import atomic_write_json
 from xirl_core.models.embedder import Embedder
 from xirl_core.reward.goal import REWARD_FILE
@@ -49,8 +51,11 @@ def evaluate_encoder(
     seed: int = 0,
     device: str | torch.device = "cpu",
     on_progress: ProgressCallback | None = None,
+    scenes: bool = False,
 ) -> dict[str, Any]:
-    """The figures above, as a JSON-ready dict (``nan`` becomes None)."""
+    """The figures above, as a JSON-ready dict (``nan`` becomes None). ``scenes``: also
+    the hand-placed scene check and its finish margin per body (needs a goal and an
+    X-MAGICAL dataset; xirl_core.evaluation.scenes)."""
     run = Path(run_dir)
     metadata = rf.load_metadata(run)
     root = Path(data_root) if data_root is not None else Path(metadata["dataset"])
@@ -62,6 +67,13 @@ def evaluate_encoder(
             f"embodiment {missing[0]!r} not found in {root / split} (has: {', '.join(present)})"
         )
     reward = load_reward(run, device) if (run / REWARD_FILE).is_file() else None
+    is_xmagical = read_manifest(root) is not None
+    if scenes and reward is None:
+        raise RewardError(f"the scene check scores a reward: run `xirl embed-goal {run}` first")
+    if scenes and not is_xmagical:
+        raise DatasetError(
+            f"the scene check places X-MAGICAL scenes; {root} is not an X-MAGICAL dataset"
+        )
     embedder = reward.embedder if reward is not None else rf.load_embedder(run, device)
     say = on_progress or (lambda _text: None)
     records = {e: list_videos(root, split, [e])[:max_videos] for e in chosen}
@@ -69,7 +81,6 @@ def evaluate_encoder(
     for emb, recs in records.items():
         say(f"embedding {len(recs)} {emb} videos")
         embs[emb] = [_embed(embedder, r.load_frames()) for r in recs]
-    is_xmagical = read_manifest(root) is not None
     out: dict[str, Any] = {}
     for emb in chosen:
         own = embs[emb]
@@ -88,6 +99,10 @@ def evaluate_encoder(
                 reward, records[emb], emb, rollouts, seed, is_xmagical
             )
         out[emb] = entry
+    scene_report = None
+    if scenes:
+        say("scoring hand-placed scenes")
+        scene_report = check_scenes(reward, [e for e in chosen if e in xmagical.EMBODIMENT_NAMES])
     return _jsonable(
         {
             "run": str(run),
@@ -98,6 +113,7 @@ def evaluate_encoder(
             "max_videos": max_videos,
             "has_reward": reward is not None,
             "embodiments": out,
+            "scenes": scene_report,
         }
     )
 
