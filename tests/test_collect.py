@@ -127,6 +127,7 @@ def test_manifest_fields(tmp_path):
         "max_steps": 6,
         "max_attempts": 20,
         "format": "png",
+        "physics": 2,
     }
     assert "T + 1 frames" in manifest["length_unit"]
     for emb in cfg.embodiments:
@@ -384,3 +385,15 @@ def test_validation_errors_name_key_value_and_allowed(key, value, allowed):
 def test_unknown_config_key_is_refused():
     with pytest.raises(ValidationError, match="num_demo"):
         CollectConfig.from_yaml("num_demo: 3\n")
+
+
+def test_a_dataset_of_another_physics_is_not_extended(tmp_path):
+    """Demos made on an earlier physics model must not be mixed with new ones."""
+    cfg = tiny(tmp_path / "ds", num_demos=2)
+    collect_dataset(cfg)
+    path = cfg.out / "dataset.json"
+    manifest = json.loads(path.read_text())
+    manifest["settings"]["physics"] = 1
+    path.write_text(json.dumps(manifest))
+    with pytest.raises(CollectError, match="physics: 1 -> 2"):
+        collect_dataset(tiny(tmp_path / "ds", num_demos=4))

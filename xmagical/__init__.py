@@ -6,6 +6,7 @@
 """
 
 from xmagical.errors import XMagicalError
+from xmagical.physics import PHYSICS_VERSION
 from xmagical.registration import (
     EMBODIMENT_NAMES,
     HORIZONS,
@@ -21,6 +22,7 @@ register_envs()
 
 __all__ = [
     "EMBODIMENT_NAMES",
+    "PHYSICS_VERSION",
     "HORIZONS",
     "VARIANTS",
     "SweepToTopEnv",

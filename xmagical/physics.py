@@ -12,6 +12,12 @@ from dataclasses import dataclass
 
 import pymunk as pm
 
+# Bumped whenever the same actions stop giving the same motion or pictures, so data made
+# on another version is not mixed in: 1 was the model before the eyes, finger moments
+# and solver order were made the original's; 2 replays the original (docs/xmagical.md,
+# "Fidelity").
+PHYSICS_VERSION = 2
+
 CONTROL_HZ = 8
 PHYS_SUBSTEPS = 10
 PHYS_DT = 1.0 / (CONTROL_HZ * PHYS_SUBSTEPS)  # 1/80 s; one env step is 0.125 s

@@ -24,6 +24,7 @@ from xirl_core.config.fields import (
     View,
     canonical_name,
 )
+from xmagical import PHYSICS_VERSION
 from xmagical.experts import POLICIES
 
 CHECKPOINT_PREFIX = "checkpoint:"  # see xirl_core.rl.policy_player
@@ -146,8 +147,10 @@ class CollectConfig(XirlConfig):
     def generator_settings(self) -> dict[str, Any]:
         """The settings a dataset folder must keep for its demos to stay comparable; with
         a checkpoint policy also ``policy_sha256``, the checkpoint file's digest, so
-        demos of a retrained policy are not mixed into the same folder."""
+        demos of a retrained policy are not mixed into the same folder; and the env's
+        ``physics`` version, so demos of an earlier physics model are not either."""
         settings = {k: v for k, v in self.to_dict().items() if k not in RUN_ONLY_FIELDS}
+        settings["physics"] = PHYSICS_VERSION
         if is_checkpoint_policy(self.policy):
             settings["policy_sha256"] = locate_policy_checkpoint(self.policy).digest()
         return settings

@@ -163,6 +163,7 @@ class EvalAlignmentStage(Stage):
             rollouts=settings.rollouts,
             device=resolve_device(settings.device),
             on_progress=say,
+            scenes=settings.scenes,
         )
         out = Path(task["path"])
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -120,6 +120,9 @@ class AlignmentSettings(XirlConfig):
         20, ge=0, description="Noisy-expert rollouts per embodiment for the reward figure."
     )
     device: Literal["auto", "cpu", "cuda"] = Field("cpu", description="auto, cpu or cuda.")
+    scenes: bool = Field(
+        False, description="Also the hand-placed scene check and its finish margin per body."
+    )
 
 
 # -- the grid file ---------------------------------------------------------------------

@@ -56,6 +56,7 @@ from xirl_core.sweep.grid import (
     is_learned,
 )
 from xirl_core.sweep.ids import SHORT, cell_id, identity
+from xmagical import PHYSICS_VERSION
 
 PLAN_FILE = "sweep.json"
 PLAN_FORMAT = 1
@@ -299,7 +300,9 @@ class _Builder:
                 "grid stages.collect: the cross setting needs at least two embodiments "
                 f"(collected: {', '.join(config.embodiments)})"
             )
-        id_ = cell_id("collect", identity("collect", config, has_deps=False), [])
+        # The physics version joins the ID: a dataset of another physics is another cell.
+        settings = {**identity("collect", config, has_deps=False), "physics": PHYSICS_VERSION}
+        id_ = cell_id("collect", settings, [])
         path = f"data/xmagical-{id_[:SHORT]}"
         config = config.model_copy(update={"out": self.out / path})
         shown = f"{', '.join(config.embodiments)} x {config.num_demos} demos"
