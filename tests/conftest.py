@@ -141,3 +141,33 @@ def one_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(before)
+
+
+@pytest.fixture(scope="session")
+def xmagical_goal_run(tmp_path_factory) -> Path:
+    """A pretraining run with an embedded goal on a tiny X-MAGICAL dataset (random-policy
+    demos of longstick and gripper, 32 px; gripper held out): what the scene check needs."""
+    from typer.testing import CliRunner
+
+    from xirl_cli.main import app
+    from xirl_core.config.pretrain import PretrainConfig
+    from xirl_core.train import pretrain
+
+    folder = tmp_path_factory.mktemp("xmagical-run")
+    data = folder / "ds"
+    collect = [
+        "collect", "--embodiments", "longstick,gripper", "--out", str(data),
+        "--image-size", "32", "--policy", "random", "--max-steps", "6", "--num-demos", "4",
+        "--valid-fraction", "0.25",
+    ]  # fmt: skip
+    assert CliRunner().invoke(app, collect).exit_code == 0
+    config = {
+        "data": {"root": str(data), "image_size": 16, "frames_per_video": 6,
+                 "videos_per_batch": 3, "load_workers": 1, "holdout": "gripper"},
+        "model": {"width": 4, "depth": 2, "embedding_dim": 8},
+        "train": {"max_iters": 2, "log_every": 1, "eval_every": 2, "checkpoint_every": 2,
+                  "eval_batches": 1, "device": "cpu", "num_threads": 1},
+    }  # fmt: skip
+    run = pretrain(PretrainConfig.model_validate(config), folder / "run")
+    assert CliRunner().invoke(app, ["embed-goal", str(run)]).exit_code == 0
+    return run

@@ -80,19 +80,9 @@ def test_errors_are_one_line(trained, args, message):
     assert len(errors) == 1 and message in errors[0]
 
 
-def test_eval_alignment_scenes_on_an_xmagical_dataset(tmp_path):
+def test_eval_alignment_scenes_on_an_xmagical_dataset(xmagical_goal_run, tmp_path):
     """``--scenes``: a finish margin per body in the table and the JSON."""
-    data = tmp_path / "ds"
-    collect = [
-        "collect", "--embodiments", "longstick,gripper", "--out", str(data),
-        "--image-size", "32", "--policy", "random", "--max-steps", "6", "--num-demos", "4",
-        "--valid-fraction", "0.25",
-    ]  # fmt: skip
-    assert invoke(*collect).exit_code == 0
-    config = tiny_config(data, max_iters=2).to_dict()
-    config["data"]["holdout"] = "gripper"
-    run = pretrain(PretrainConfig.model_validate(config), tmp_path / "run")
-    assert invoke("embed-goal", str(run)).exit_code == 0
+    run = xmagical_goal_run
     out = tmp_path / "scenes.json"
     args = ["eval-alignment", str(run), "--rollouts", "0", "--scenes", "--json", str(out)]
     result = invoke(*args)

@@ -6,8 +6,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 import xmagical
+from xirl_cli.main import app
 from xirl_core.evaluation.scenes import FINISHED, UNFINISHED, check_scenes, render_scenes
 from xmagical import palette
 
@@ -87,3 +89,14 @@ def test_placing_a_scene_moves_the_whole_robot_and_is_read_by_the_goal_test():
     assert all(eye.angle == pytest.approx(np.pi / 2) for eye in env.robot.eyes)
     with pytest.raises(xmagical.XMagicalError, match="3 debris positions"):
         env.place([(0.0, 0.0)], (0.0, 0.0, 0.0))
+
+
+def test_visualize_scenes_draws_the_picture(xmagical_goal_run, tmp_path):
+    out = tmp_path / "scenes.png"
+    args = ["visualize", "scenes", str(xmagical_goal_run), "-o", str(out)]
+    result = CliRunner().invoke(app, [*args, "--embodiments", "gripper,longstick"])
+    assert result.exit_code == 0, result.output
+    image = cv2.imread(str(out))
+    assert image is not None and image.shape[1] > 2 * image.shape[0]  # rows of tiles
+    bad = CliRunner().invoke(app, [*args, "--embodiments", "wheel"])
+    assert bad.exit_code != 0 and "wheel" in bad.output and not out.with_suffix(".tmp").exists()

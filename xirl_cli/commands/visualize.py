@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from xirl_cli.errors import user_errors
+from xirl_cli.errors import fail, user_errors
 from xirl_cli.options import field_option, given
 from xirl_core.config import VisualizeDatasetConfig
 from xirl_core.viz.dataset_plots import plot_dataset_heatmaps
@@ -142,6 +142,41 @@ def embeddings(
             embodiments=embodiments,
             device=device,
         )
+    typer.echo(f"wrote {path}")
+
+
+@app.command("scenes")
+def scenes(
+    run: Annotated[
+        Path, typer.Argument(metavar="RUN", help="Pretraining run with an embedded goal.")
+    ],
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="Image file to write (.png, .pdf, .svg...).")
+    ],
+    embodiments: Annotated[
+        str | None,
+        typer.Option(help="Only these embodiments, comma-separated (default: all four)."),
+    ] = None,
+    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+) -> None:
+    """Hand-placed X-MAGICAL scenes with the reward each gets, a row per body.
+
+    The picture of `xirl eval-alignment --scenes`: two of three blocks in with the robot
+    below them, parked in the goal zone, fetching the third..., and all three in; the
+    worst finished and the best unfinished scene are framed, the finish margin (their
+    difference) beside each row.
+    """
+    with user_errors():
+        from xirl_core.config.fields import parse_embodiments
+        from xirl_core.viz.scene_plots import plot_scenes
+
+        chosen = None
+        if embodiments:
+            try:
+                chosen = parse_embodiments(embodiments)
+            except ValueError as exc:
+                fail(f"invalid --embodiments {embodiments!r}: {exc}")
+        path = plot_scenes(run, out, chosen, device=device)
     typer.echo(f"wrote {path}")
 
 

@@ -30,6 +30,7 @@ from xirl_core.reward.model import RewardModel
 GOAL_Y = 0.96  # the goal zone's centre line: a block here is in
 ROW_Y = 0.0  # where a TestLayout row may start
 LEFT_SLOT, MID_SLOT, RIGHT_SLOT = -0.8, 0.16, 0.64
+MIRRORED = " (mirrored)"  # the suffix of a mirror image's name
 SLIDE_STEP, SLIDE_TRIES = 0.02, 40
 WALL_GAP = 0.02  # placed robots keep this far from the walls
 Pose = tuple[float, float, float]
@@ -47,7 +48,7 @@ class Scene:
 
     def mirrored(self) -> Scene:
         return Scene(
-            f"{self.name} (mirrored)",
+            f"{self.name}{MIRRORED}",
             tuple((-x, y) for x, y in self.blocks),
             tuple((-x, y, -a) for x, y, a in self.poses),
             (-self.slide[0], self.slide[1]),
@@ -164,14 +165,18 @@ def render_scenes(embodiment: str, size: int) -> list[dict[str, Any]]:
     return out
 
 
-def check_scenes(reward: RewardModel, embodiments: list[str]) -> dict[str, Any]:
+def check_scenes(
+    reward: RewardModel, embodiments: list[str], keep_frames: bool = False
+) -> dict[str, Any]:
     """Per body: every scene's reward, the worst finished and best unfinished scene,
-    and the finish margin (the first minus the second)."""
+    and the finish margin (the first minus the second). ``keep_frames``: each scene
+    keeps its render under ``frame`` (for pictures; not JSON)."""
     size = reward.render_size if isinstance(reward.render_size, int) else reward.image_size
     out: dict[str, Any] = {}
     for emb in embodiments:
         scenes = render_scenes(emb, size)
-        values = reward(np.stack([s.pop("frame") for s in scenes]))
+        frames = [s["frame"] if keep_frames else s.pop("frame") for s in scenes]
+        values = reward(np.stack(frames))
         for scene, value in zip(scenes, values, strict=True):
             scene["reward"] = float(value)
         done = [s for s in scenes if s["finished"]]
