@@ -163,3 +163,27 @@ def test_report_refuses_a_sweep_without_results(sweep_dir, tmp_path):
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert result.exit_code == 1 and len(errors) == 1 and "no sweep.json" in errors[0]
     assert not (tmp_path / "r").exists()
+
+
+def test_report_figure_has_a_readable_title_and_one_legend(sweep_dir, tmp_path, monkeypatch):
+    import xirl_core.viz.learning_curves as lc
+
+    drawn = []
+
+    def keep(*args, **kwargs):
+        drawn.append(real(*args, **kwargs))
+        return drawn[-1]
+
+    real = lc.curves_figure
+    monkeypatch.setattr(lc, "curves_figure", keep)
+    write_report(sweep_dir, tmp_path / "r")
+    (fig,) = drawn
+    assert fig.get_suptitle() == (
+        "Cross-embodiment RL: eval success on each body held out from pretraining "
+        "(sweep hand-made, cpu preset)"
+    )
+    assert [ax.get_title() for ax in fig.axes] == ["held-out longstick", "held-out gripper"]
+    assert len(fig.legends) == 1 and all(ax.get_legend() is None for ax in fig.axes)
+    # gripper's tcc has 2 seeds, the rest 3: the counts go beside the names
+    texts = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert texts == ["tcc (2-3 seeds)", "env (3 seeds)"]

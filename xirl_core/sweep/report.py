@@ -134,7 +134,8 @@ def write_report(sweep_dir: Path, out_dir: Path) -> list[Path]:
         raise XirlError(f"cannot create {out_dir}: {exc}") from exc
     grid = plan.grid if isinstance(plan.grid, dict) else plan.grid.to_dict()
     name = grid.get("name") or Path(sweep_dir).name
-    written = plot_curve_panels(panels, [out_dir / f for f in FIGURES], title=name)
+    figures = [out_dir / f for f in FIGURES]
+    written = plot_curve_panels(panels, figures, title=figure_title(grid, name))
     md, csv_path = (out_dir / t for t in TABLES)
     atomic_write_bytes(md, markdown_table(rows, name, grid.get("setting", "cross")).encode())
     atomic_write_bytes(csv_path, csv_table(rows).encode())
@@ -143,6 +144,18 @@ def write_report(sweep_dir: Path, out_dir: Path) -> list[Path]:
     atomic_write_bytes(seed_md, per_seed_markdown(runs, name).encode())
     atomic_write_bytes(seed_csv, per_seed_csv(runs).encode())
     return [*written, md, csv_path, seed_md, seed_csv]
+
+
+def figure_title(grid: dict[str, Any], name: str) -> str:
+    """What the curves show, in words; the sweep's name (a folder name such as
+    ``cpu-full``) and its one preset only as the provenance in brackets."""
+    if grid.get("setting", "cross") == "cross":
+        what = "Cross-embodiment RL: eval success on each body held out from pretraining"
+    else:
+        what = "RL with each reward: eval success on each body"
+    presets = grid.get("axes", {}).get("presets", [])
+    where = f"sweep {name}" + (f", {presets[0]} preset" if len(presets) == 1 else "")
+    return f"{what} ({where})"
 
 
 def markdown_table(rows: Sequence[Row], name: str, setting: str) -> str:

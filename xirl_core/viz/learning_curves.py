@@ -5,7 +5,9 @@ removed, so the seeds of one setting become one line (their mean) with a band (t
 standard deviation), as the paper plots its curves; a group's line has the evaluation
 steps all of its seeds share, so it stops at the last one every seed has reached.
 ``plot_curve_panels`` draws curves grouped by the caller (``xirl report``: one panel
-per embodiment, one line per algorithm).
+per embodiment, one line per algorithm). Both share ``curves_figure``'s look: one
+legend below the panels, colour-blind-safe colours with a dash pattern each
+(``xirl_core.viz.style``), "50k" step ticks.
 """
 
 from __future__ import annotations
@@ -24,6 +26,14 @@ import numpy as np  # noqa: E402
 from xirl_core.errors import RunError  # noqa: E402
 from xirl_core.io import read_jsonl  # noqa: E402
 from xirl_core.viz.reward_plots import check_figure_path, save_figure, staged  # noqa: E402
+from xirl_core.viz.style import (  # noqa: E402
+    BAND_ALPHA,
+    STEPS_FORMATTER,
+    STEPS_LABEL,
+    SUCCESS_LABEL,
+    LineStyle,
+    line_style,
+)
 
 SEED_SUFFIX = re.compile(r"-s\d+$")
 
@@ -74,30 +84,55 @@ def first_step_reaching(curve: Curve, threshold: float) -> int | None:
     return int(curve.steps[reached[0]]) if len(reached) else None
 
 
-def draw_curves(
-    ax: plt.Axes, curves: Sequence[Curve], title: str, colours: Mapping[str, str] | None = None
-) -> None:
-    """Each curve's mean over seeds, with a band of their standard deviation;
-    ``colours`` (label -> colour) keeps a setting's colour from panel to panel."""
-    for curve in curves:
+def draw_curves(ax: plt.Axes, curves: Sequence[Curve], styles: Mapping[str, LineStyle]) -> None:
+    """Each curve's mean over seeds, with a light band of their standard deviation and
+    a marker where it stops (the last step all its seeds reached); ``styles`` (label ->
+    style) keeps a setting's look from panel to panel. Lines that coincide stay
+    visible: each is drawn over the ones before it, thinner, with its own dashes and a
+    smaller end marker, so the one below shows at its sides and through its gaps."""
+    last = max(len(curves) - 1, 1)
+    for order, curve in enumerate(curves):
         mean, std = curve.success.mean(axis=0), curve.success.std(axis=0)
-        seeds = len(curve.success)
-        colour = (colours or {}).get(curve.label)
-        (line,) = ax.plot(
-            curve.steps,
-            mean,
-            marker="o",
-            ms=3,
-            color=colour,
-            label=f"{curve.label} ({seeds} seed{'s' if seeds > 1 else ''})",
-        )
-        if seeds > 1:
-            ax.fill_between(curve.steps, mean - std, mean + std, alpha=0.2, color=line.get_color())
-    ax.set_xlabel("env steps")
+        style = styles[curve.label]
+        ax.plot(curve.steps, mean, color=style.colour, linestyle=style.dash,
+                linewidth=2.2 - 0.8 * order / last, marker=style.marker,
+                markevery=[len(mean) - 1], markersize=7.5 - 3.0 * order / last,
+                zorder=3 + order, label=curve.label)  # fmt: skip
+        if len(curve.success) > 1:
+            ax.fill_between(curve.steps, mean - std, mean + std, color=style.colour,
+                            alpha=BAND_ALPHA, linewidth=0, zorder=1)  # fmt: skip
+    ax.set_xlabel(STEPS_LABEL)
+    ax.xaxis.set_major_formatter(STEPS_FORMATTER)
+    ax.set_xlim(left=0)
     ax.set_ylim(-0.02, 1.02)
-    ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small")
+
+
+def curves_figure(
+    panels: Mapping[str, Sequence[Curve]],
+    title: str | None = None,
+    panel_size: tuple[float, float] = (4.0, 3.2),
+) -> plt.Figure:
+    """One panel per entry of ``panels`` (title -> its curves), side by side on one
+    success axis, with one legend for all of them below the panels: repeated in every
+    panel it would hide the curves. The caller closes the figure."""
+    labels = list(dict.fromkeys(c.label for curves in panels.values() for c in curves))
+    styles = {label: line_style(i) for i, label in enumerate(labels)}
+    n = len(panels)
+    fig, axes = plt.subplots(1, n, figsize=(panel_size[0] * n, panel_size[1] + 0.9),
+                             sharey=True, squeeze=False, layout="constrained")  # fmt: skip
+    fig.get_layout_engine().set(wspace=0.06)  # room between one panel's last tick and the next's 0
+    for ax, (name, curves) in zip(axes[0], panels.items(), strict=True):
+        draw_curves(ax, curves, styles)
+        if n > 1 or name:
+            ax.set_title(name)
+    axes[0][0].set_ylabel(SUCCESS_LABEL)
+    handles = {h.get_label(): h for ax in axes[0] for h in ax.get_legend_handles_labels()[0]}
+    note, names = _seed_note(panels, labels)
+    _shared_legend(fig, [handles[label] for label in labels], names, note)
+    if title:
+        fig.suptitle(title)
+    return fig
 
 
 def plot_learning_curves(runs: Sequence[Path], out: Path, title: str | None = None) -> Path:
@@ -110,10 +145,7 @@ def plot_learning_curves(runs: Sequence[Path], out: Path, title: str | None = No
     for curve in curves:
         if not len(curve.steps):
             raise RunError(f"the seeds of {curve.label} share no evaluation step")
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    draw_curves(ax, curves, title or "learning curves")
-    ax.set_ylabel("eval success (fraction of debris in the goal)")
-    fig.tight_layout()
+    fig = curves_figure({"": curves}, title or "learning curves", panel_size=(6.4, 3.6))
     with staged(out) as (tmp,):
         save_figure(fig, tmp, out)
     plt.close(fig)
@@ -123,27 +155,50 @@ def plot_learning_curves(runs: Sequence[Path], out: Path, title: str | None = No
 def plot_curve_panels(
     panels: Mapping[str, Sequence[Curve]], outs: Sequence[Path], title: str | None = None
 ) -> list[Path]:
-    """One panel per entry of ``panels`` (title -> its curves), side by side, as the
-    paper draws one per embodiment; written to every file of ``outs`` (e.g. .png and
-    .pdf), all renamed into place together."""
+    """``curves_figure`` written to every file of ``outs`` (e.g. .png and .pdf), all
+    renamed into place together."""
     outs = [Path(o) for o in outs]
     if not panels:
         raise RunError("no learning curve to draw")
     for out in outs:
         check_figure_path(out)
-    labels = list(dict.fromkeys(c.label for curves in panels.values() for c in curves))
-    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    colours = {label: cycle[i % len(cycle)] for i, label in enumerate(labels)}
-    n = len(panels)
-    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 3.8), squeeze=False)
-    for ax, (name, curves) in zip(axes[0], panels.items(), strict=True):
-        draw_curves(ax, curves, name, colours)
-    axes[0][0].set_ylabel("eval success")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
+    fig = curves_figure(panels, title)
     with staged(*outs) as temps:
         for tmp, out in zip(temps, outs, strict=True):
             save_figure(fig, tmp, out)
     plt.close(fig)
     return outs
+
+
+def _shared_legend(fig: plt.Figure, handles: list, names: list[str], title: str) -> None:
+    """One legend below the panels, in as many columns (at most 6) as fit the figure's
+    width: a wider legend would be cut off at the figure's edges."""
+    renderer = fig.canvas.get_renderer()
+    for ncols in range(min(len(names), 6), 0, -1):
+        legend = fig.legend(handles, names, loc="outside lower center", ncols=ncols,
+                            title=title, frameon=False)  # fmt: skip
+        if ncols == 1 or legend.get_window_extent(renderer).width <= 0.98 * fig.bbox.width:
+            return
+        legend.remove()
+
+
+def _seed_note(
+    panels: Mapping[str, Sequence[Curve]], labels: Sequence[str]
+) -> tuple[str, list[str]]:
+    """The legend's title and its entries' names: the seed count once in the title when
+    every curve has the same, else beside each name (as a range across panels)."""
+    seeds: dict[str, set[int]] = {label: set() for label in labels}
+    for curves in panels.values():
+        for curve in curves:
+            seeds[curve.label].add(len(curve.success))
+    counts = set().union(*seeds.values())
+    if len(counts) == 1:
+        (count,) = counts
+        note = "one seed" if count == 1 else f"mean ± std over {count} seeds"
+        return note, list(labels)
+    names = []
+    for label in labels:
+        low, high = min(seeds[label]), max(seeds[label])
+        span = f"{low}" if low == high else f"{low}-{high}"
+        names.append(f"{label} ({span} seed{'' if span == '1' else 's'})")
+    return "mean ± std over seeds", names
