@@ -10,9 +10,10 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.config import CollectConfig
 from xirl_core.data import collect_dataset
+from xirl_core.data.dataset import list_videos
 from xirl_core.data.frames import write_png
 from xirl_core.errors import DatasetError
-from xirl_core.viz.dataset_plots import occupancy, plot_dataset_heatmaps
+from xirl_core.viz.dataset_plots import heatmap_figure, occupancy, plot_dataset_heatmaps
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +35,32 @@ def test_heat_map_png_is_written(dataset, tmp_path):
     image = cv2.imread(str(out))
     assert image is not None and image.shape[0] > 300 and image.shape[1] > 600
     assert image.std() > 10  # not blank
+
+
+def test_heat_maps_have_log_colour_bars_and_the_marks_a_legend(dataset):
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    by_emb: dict = {}
+    for record in list_videos(dataset):
+        by_emb.setdefault(record.embodiment, []).append(record)
+    fig = heatmap_figure(by_emb, bins=16, sample=0)
+    try:
+        heat = [ax for ax in fig.axes if ax.get_images()]
+        assert len(heat) == 2 * len(by_emb)  # agent and debris per embodiment
+        for ax in heat:
+            (image,) = ax.get_images()
+            assert isinstance(image.norm, LogNorm) and image.colorbar is not None
+            assert "log scale" in image.colorbar.ax.get_ylabel()
+        fig.canvas.draw()
+        ticks = [t.get_text() for t in heat[0].get_images()[0].colorbar.ax.get_yticklabels()]
+        assert "1" in ticks  # plain counts, not 10^0
+        (legend,) = fig.legends
+        texts = [t.get_text() for t in legend.get_texts()]
+        assert texts == ["goal zone's lower edge", "agent's path", "debris at the start",
+                         "debris at the end"]  # fmt: skip
+    finally:
+        plt.close(fig)
 
 
 def test_occupancy_puts_y_up_and_x_right():
