@@ -17,6 +17,7 @@ from test_pretrain import tiny_config
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core.config import PretrainConfig
 from xirl_core.data import frames as codec
 from xirl_core.data.video_input import distinct_labels, load_video
 from xirl_core.errors import DatasetError, XirlError
@@ -196,6 +197,32 @@ def test_embedding_plot_of_some_embodiments(runs, tmp_path):
     result = invoke("embeddings", runs.run, "--data", runs.data, "-o", out, *args)
     assert result.exit_code == 0, result.output
     assert is_png(out)
+
+
+def test_embedding_plot_marks_the_held_out_body(runs, tmp_path, monkeypatch):
+    from xirl_core.viz import embedding_plots
+
+    config = tiny_config(runs.data).to_dict()
+    config["data"]["holdout"] = "longstick"
+    run = write_untrained_run(PretrainConfig.model_validate(config), tmp_path / "held-out")
+    drawn = []
+
+    def keep(*args):
+        drawn.append(real(*args))
+        return drawn[-1]
+
+    real = embedding_plots.embedding_figure
+    monkeypatch.setattr(embedding_plots, "embedding_figure", keep)
+    embedding_plots.plot_embeddings(run, runs.data, tmp_path / "emb.png")
+    (fig,) = drawn
+    (ax,) = [a for a in fig.axes if a.get_legend() is not None]
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts == ["gripper (2)", "longstick (2, held out)"]
+    assert "longstick held out of training" in ax.get_title()
+    seen, held = ax.collections[:2], ax.collections[2:]  # two videos each
+    assert all(c.get_zorder() > d.get_zorder() for c in held for d in seen)  # drawn on top
+    triangle, dot = (len(c.get_paths()[0].vertices) for c in (held[0], seen[0]))
+    assert triangle == 4 and dot > 4  # another marker
 
 
 # -- inputs and refusals ---------------------------------------------------------------

@@ -127,7 +127,8 @@ def embeddings(
     """Embeddings of a few videos per embodiment in 2-D (PCA or t-SNE).
 
     Every frame of the first videos of each embodiment, coloured by embodiment and
-    shaded by its time in the video (light = start, dark = end).
+    shaded by its time in the video (light = start, dark = end); the body held out of
+    the run's training is drawn as triangles.
     """
     with user_errors():
         from xirl_core.viz.embedding_plots import plot_embeddings

@@ -7,7 +7,9 @@ deterministic) or t-SNE (``sklearn.manifold.TSNE``, seeded). Each embodiment has
 own colour map and each point's shade is its normalised time t / (T - 1) in its video
 (light at the start, dark at the end); a video's frames are joined by a faint line. A
 good XIRL encoder puts the same stage of the task at the same place for every
-embodiment, so the embodiments' tracks run side by side from light to dark.
+embodiment, so the embodiments' tracks run side by side from light to dark; the body
+held out of the run's training (``data.holdout``) is marked, as it is the one whose
+track tells whether the encoder carries over to a new body.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from xirl_core.data.dataset import VideoRecord, list_videos  # noqa: E402
 from xirl_core.errors import DatasetError, XirlError  # noqa: E402
 from xirl_core.reward import embed_video  # noqa: E402
 from xirl_core.train import load_embedder  # noqa: E402
+from xirl_core.train import run_folder as rf  # noqa: E402
 from xirl_core.viz.reward_plots import (  # noqa: E402
     check_figure_path,
     check_run,
@@ -42,6 +45,21 @@ METHODS: tuple[str, ...] = ("pca", "tsne")
 COLOUR_MAPS: tuple[str, ...] = ("Blues", "Oranges", "Greens", "Reds", "Purples", "Greys")
 SHADE = (0.3, 1.0)  # colour-map range from the first frame to the last (0 is near white)
 TSNE_MIN_POINTS = 4
+
+
+@dataclass(frozen=True)
+class Mark:
+    """How an embodiment's frames are drawn: trained-on bodies, or the held-out one."""
+
+    marker: str
+    size: float
+    edge: str  # "face": no edge of its own
+    line: str
+    zorder: int
+
+
+TRAINED = Mark("o", 14, "face", "-", 1)
+HELD_OUT = Mark("^", 26, "0.15", "--", 3)  # over the others
 
 
 @dataclass(frozen=True)
@@ -158,24 +176,42 @@ def project(embeddings: np.ndarray, method: str, seed: int = 0) -> tuple[np.ndar
 
 
 def embedding_figure(
-    frames: EmbeddedFrames, points: np.ndarray, axis_labels: Sequence[str], title: str
+    frames: EmbeddedFrames,
+    points: np.ndarray,
+    axis_labels: Sequence[str],
+    title: str,
+    held_out: str | None = None,
 ) -> plt.Figure:
-    """The scatter: one colour map per embodiment, shaded by time. The caller closes it."""
+    """The scatter: one colour map per embodiment, shaded by time. The body the encoder
+    never saw (``held_out``) is the one the figure is about: its frames are triangles
+    with dark edges, drawn over the others, and the legend says so. The caller closes it."""
     fig, ax = plt.subplots(figsize=(7.0, 5.6))
     handles = []
     embodiments = list(dict.fromkeys(frames.embodiment.tolist()))
+    shade = SHADE[0] + (SHADE[1] - SHADE[0]) * frames.time
     for k, emb in enumerate(embodiments):
         cmap = plt.get_cmap(COLOUR_MAPS[k % len(COLOUR_MAPS)])
-        shade = SHADE[0] + (SHADE[1] - SHADE[0]) * frames.time
+        unseen = emb == held_out
+        mark = HELD_OUT if unseen else TRAINED
         for v in np.unique(frames.video[frames.embodiment == emb]):
             sel = frames.video == v
-            ax.plot(points[sel, 0], points[sel, 1], color=cmap(0.55), alpha=0.35, linewidth=0.8)
-            ax.scatter(
-                points[sel, 0], points[sel, 1], c=shade[sel], cmap=cmap, vmin=0, vmax=1, s=14
-            )
+            ax.plot(points[sel, 0], points[sel, 1], color=cmap(0.55), alpha=0.35, linewidth=0.8,
+                    linestyle=mark.line, zorder=mark.zorder)  # fmt: skip
+            ax.scatter(points[sel, 0], points[sel, 1], c=shade[sel], cmap=cmap, vmin=0, vmax=1,
+                       marker=mark.marker, s=mark.size, edgecolors=mark.edge, linewidths=0.4,
+                       zorder=mark.zorder + 1)  # fmt: skip
         count = len(np.unique(frames.video[frames.embodiment == emb]))
+        label = f"{emb} ({count}, held out)" if unseen else f"{emb} ({count})"
         handles.append(
-            Line2D([], [], marker="o", linestyle="", color=cmap(0.75), label=f"{emb} ({count})")
+            Line2D(
+                [],
+                [],
+                marker=mark.marker,
+                linestyle="",
+                color=cmap(0.75),
+                markeredgecolor=cmap(0.75) if mark.edge == "face" else mark.edge,
+                label=label,
+            )  # fmt: skip
         )
     ax.legend(handles=handles, fontsize=8, loc="best", title="embodiment (videos)")
     ax.set_xlabel(axis_labels[0])
@@ -208,12 +244,15 @@ def plot_embeddings(
     check_figure_path(out)
     parse_device(device)
     run = check_run(run)
+    held_out = rf.load_config(run).data.holdout
     records = choose_videos(data, split, videos_per_embodiment, embodiments)
     frames = embed_frames(run, records, device)
     points, labels = project(frames.embeddings, method, seed)
     name = "PCA" if method == "pca" else "t-SNE"
     title = f"{name} of {run.name or run}'s embeddings: {len(records)} {split} videos"
-    fig = embedding_figure(frames, points, labels, title)
+    if held_out is not None:
+        title += f", {held_out} held out of training"
+    fig = embedding_figure(frames, points, labels, title, held_out)
     try:
         with staged(out) as (tmp,):
             save_figure(fig, tmp, out)
