@@ -26,7 +26,9 @@ from xirl_core.train import write_untrained_run
 from xirl_core.viz.alignment_video import nearest_neighbours, side_by_side_frames
 from xirl_core.viz.embedding_plots import pca_2d, tsne_2d
 from xirl_core.viz.reward_plots import (
+    AXIS_RGB,
     CURVE_RGB,
+    axis_decimals,
     overlay_frames,
     reward_curves,
     reward_figure,
@@ -117,6 +119,48 @@ def test_overlay_curve_grows_with_a_marker():
     colour = np.array(CURVE_RGB)
     curve = [int((np.abs(p.astype(int) - colour).max(axis=2) < 40).sum()) for p in panels]
     assert all(a < b for a, b in zip(curve, curve[1:], strict=False))  # more curve each step
+
+
+@pytest.mark.parametrize(
+    ("lo", "hi", "decimals"), [(-0.62, -0.127, 2), (0.0, 5.0, 1), (1.0, 1.003, 4), (2.0, 2.0, 2)]
+)
+def test_overlay_axis_ends_carry_the_digits_that_tell_them_apart(lo, hi, decimals):
+    assert axis_decimals(lo, hi) == decimals
+
+
+def test_overlay_axis_is_labelled_left_of_it():
+    frames = moving_square(4, 24, COLOURS["longstick"])
+    (first, *_) = overlay_frames(frames, np.array([-0.62, -0.4, -0.2, -0.127]), min_width=96)
+    panel = first[96:].astype(int)
+    grey = (np.abs(panel - np.array(AXIS_RGB)).max(axis=2) < 60).sum(axis=0)
+    axis = int(grey.argmax())  # the y axis is the tallest grey column
+    assert axis > 20 and grey[: axis - 4].sum() > 20  # room for, and pixels of, its labels
+
+
+def fps_clip(folder: Path, fps: float) -> Path:
+    clip = folder / f"clip-{fps:g}.mp4"
+    codec.write_video(clip, moving_square(6, 24, COLOURS["gripper"]), fps=fps)
+    return clip
+
+
+def test_overlay_plays_at_the_source_frame_rate_or_fps(runs, tmp_path):
+    clip = fps_clip(tmp_path, 24)
+    out, overlay = tmp_path / "r.png", tmp_path / "o.mp4"
+    assert invoke("reward", clip, "--run", runs.run, "-o", out, "--overlay", overlay).exit_code == 0
+    assert codec.video_fps(overlay) == pytest.approx(24)
+    result = invoke("reward", clip, "--run", runs.run, "-o", out, "--overlay", overlay, "--fps", 5)
+    assert result.exit_code == 0, result.output
+    assert codec.video_fps(overlay) == pytest.approx(5)
+
+
+def test_alignment_plays_at_the_query_frame_rate(runs, tmp_path):
+    out = tmp_path / "a.mp4"
+    for query, fps in [(fps_clip(tmp_path, 30), 30), (runs.data / "train" / "gripper" / "0", 8)]:
+        result = invoke(
+            "alignment", runs.run, "--query", query, "--reference", runs.clip, "-o", out
+        )
+        assert result.exit_code == 0, result.output
+        assert codec.video_fps(out) == pytest.approx(fps)  # a frame folder: the env's rate
 
 
 # -- alignment -------------------------------------------------------------------------
@@ -297,6 +341,14 @@ ERROR_CASES = {
     "reward-bad-device": (
         "reward {video} --run {run} -o {out}/r.png --device tpu",
         "unknown device",
+    ),
+    "reward-zero-fps": (
+        "reward {video} --run {run} -o {out}/r.png --overlay {out}/o.mp4 --fps 0",
+        "--fps must be above 0",
+    ),
+    "alignment-nan-fps": (
+        "alignment {run} --query {video} --reference {video} -o {out}/a.mp4 --fps nan",
+        "--fps must be above 0",
     ),
     "alignment-not-a-run": (
         "alignment {bad}/not-a-run --query {video} --reference {video} -o {out}/a.mp4",

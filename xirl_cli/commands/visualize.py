@@ -43,6 +43,10 @@ def dataset(
 
 
 DEVICE_HELP = "cpu, cuda, cuda:N or auto (cuda when torch sees a GPU)."
+FPS_HELP = (
+    "Frame rate of the video written (default: the source video's own; 8, the env's "
+    "control rate, for a folder of frames)."
+)
 
 
 @app.command("reward")
@@ -68,6 +72,7 @@ def reward(
         ),
     ] = None,
     device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    fps: Annotated[float | None, typer.Option(help=FPS_HELP)] = None,
 ) -> None:
     """The learned reward of videos over time, one line each (XIRL paper, Fig. 6).
 
@@ -78,7 +83,7 @@ def reward(
     with user_errors():
         from xirl_core.viz.reward_plots import plot_rewards
 
-        paths = plot_rewards(run, videos, out, overlay=overlay, device=device)
+        paths = plot_rewards(run, videos, out, overlay=overlay, device=device, fps=fps)
     for path in paths:
         typer.echo(f"wrote {path}")
 
@@ -94,15 +99,17 @@ def alignment(
     ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Video file to write (.mp4).")],
     device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    fps: Annotated[float | None, typer.Option(help=FPS_HELP)] = None,
 ) -> None:
     """A video of each query frame beside its nearest reference frame in embedding space.
 
-    Works on any run folder (no embedded goal needed); one output frame per query frame.
+    Works on any run folder (no embedded goal needed); one output frame per query frame,
+    at the query's frame rate unless --fps says otherwise.
     """
     with user_errors():
         from xirl_core.viz.alignment_video import write_alignment_video
 
-        path = write_alignment_video(run, query, reference, out, device=device)
+        path = write_alignment_video(run, query, reference, out, device=device, fps=fps)
     typer.echo(f"wrote {path}")
 
 

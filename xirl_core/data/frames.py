@@ -6,6 +6,7 @@ else, so the channel order cannot be swapped twice or forgotten.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -17,7 +18,8 @@ from xirl_core.errors import DatasetError
 IMAGE_EXTENSIONS: tuple[str, ...] = (".png", ".jpg", ".jpeg")
 VIDEO_EXTENSIONS: tuple[str, ...] = (".mp4", ".avi", ".webm")
 MP4_FOURCC = "mp4v"
-# The env's control rate (xmagical.physics.CONTROL_HZ: 8 steps per simulated second).
+# The env's control rate (xmagical.physics.CONTROL_HZ: 8 steps per simulated second):
+# the rate of the videos collect and train-rl write, and of a dataset's frame folders.
 VIDEO_FPS = 8
 
 
@@ -41,7 +43,7 @@ def read_image(path: Path) -> np.ndarray:
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
-def write_video(path: Path, frames: Iterable[np.ndarray], fps: int = VIDEO_FPS) -> int:
+def write_video(path: Path, frames: Iterable[np.ndarray], fps: float = VIDEO_FPS) -> int:
     """Encode RGB frames with the mp4v codec; returns the number of frames written.
 
     The container follows ``path``'s extension, so temporary names must keep it.
@@ -84,6 +86,18 @@ def read_video(path: Path) -> np.ndarray:
     if not frames:
         raise DatasetError(f"video has no readable frames: {path}")
     return np.stack(frames)
+
+
+def video_fps(path: Path) -> float | None:
+    """The frame rate the container declares; None when it declares none (0 or NaN)."""
+    cap = cv2.VideoCapture(str(path))
+    try:
+        if not cap.isOpened():
+            raise DatasetError(f"cannot open video (missing or corrupt): {path}")
+        fps = float(cap.get(cv2.CAP_PROP_FPS))
+    finally:
+        cap.release()
+    return fps if math.isfinite(fps) and fps > 0 else None
 
 
 def count_video_frames(path: Path) -> int:

@@ -29,10 +29,17 @@ class VideoInput:
     name: str  # the file's stem or the folder's name
     frames: np.ndarray = field(repr=False)  # uint8 RGB (N, H, W, 3)
     env_rewards: np.ndarray | None = field(default=None, repr=False)  # float32 (N - 1,)
+    fps: float | None = None  # what a video file declares; None for a folder of frames
 
     @property
     def num_frames(self) -> int:
         return len(self.frames)
+
+    @property
+    def frame_rate(self) -> float:
+        """The rate to replay it at: a file's own, else the env's control rate, at which
+        collect and train-rl take their frames."""
+        return self.fps if self.fps is not None else float(codec.VIDEO_FPS)
 
     def env_reward_per_frame(self) -> np.ndarray | None:
         """The env reward at each frame, (N,): 0 at frame 0, ``rewards[t - 1]`` at t."""
@@ -46,12 +53,14 @@ def load_video(path: Path | str) -> VideoInput:
     path = Path(path)
     if not path.exists():
         raise DatasetError(f"video not found: {path}")
+    fps = None
     if path.is_dir():
         frames = _read_frame_folder(path)
         extras_dir: Path | None = path
         name = path.name
     elif path.suffix.lower() in codec.VIDEO_EXTENSIONS:
         frames = codec.read_video(path)
+        fps = codec.video_fps(path)
         extras_dir = path.with_suffix("")
         name = path.stem
     else:
@@ -60,7 +69,7 @@ def load_video(path: Path | str) -> VideoInput:
             "or a folder of numbered frames 0.png, 1.png, ...)"
         )
     rewards = _read_rewards(extras_dir, len(frames)) if extras_dir.is_dir() else None
-    return VideoInput(path=path, name=name, frames=frames, env_rewards=rewards)
+    return VideoInput(path=path, name=name, frames=frames, env_rewards=rewards, fps=fps)
 
 
 def distinct_labels(paths: Sequence[Path]) -> list[str]:

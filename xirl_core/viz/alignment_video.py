@@ -20,6 +20,7 @@ from xirl_core.data.video_input import load_video
 from xirl_core.reward import embed_video
 from xirl_core.train import load_embedder
 from xirl_core.viz.reward_plots import (
+    check_fps,
     check_run,
     check_video_path,
     parse_device,
@@ -103,12 +104,15 @@ def write_alignment_video(
     out: Path | str,
     *,
     device: str = "cpu",
+    fps: float | None = None,
 ) -> Path:
     """Embed both videos with ``run``'s encoder, match each query frame to its nearest
     reference frame and write the side-by-side video to ``out``; returns ``out``.
-    One frame per query frame."""
+    One frame per query frame, at ``fps`` or else the query's own rate (the video
+    plays as long as the query)."""
     out = Path(out)
     check_video_path(out)
+    check_fps(fps)
     torch_device = parse_device(device)
     run = check_run(run)
     query_video, reference_video = load_video(query), load_video(reference)
@@ -118,5 +122,5 @@ def write_alignment_video(
     )
     frames = side_by_side_frames(query_video.frames, reference_video.frames, matches)
     with staged(out) as (tmp,):
-        write_video_file(tmp, out, frames)
+        write_video_file(tmp, out, frames, fps if fps is not None else query_video.frame_rate)
     return out

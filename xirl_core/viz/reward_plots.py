@@ -40,6 +40,7 @@ from xirl_core.train import run_folder as rf  # noqa: E402
 BATCH_FRAMES = 256
 DPI = 120
 VIDEO_OUT_EXTENSIONS: tuple[str, ...] = (".mp4", ".avi")  # what the mp4v writer can hold
+MAX_FPS = 1000  # beyond it a player shows nothing more
 OVERLAY_MIN_WIDTH = 256  # small frames are enlarged (nearest) so the curve stays legible
 CURVE_RGB = (255, 200, 40)
 AXIS_RGB = (110, 110, 110)
@@ -112,7 +113,9 @@ def overlay_frames(
     frames: np.ndarray, rewards: np.ndarray, min_width: int = OVERLAY_MIN_WIDTH
 ) -> Iterator[np.ndarray]:
     """Each frame (enlarged to at least ``min_width``) above a panel where the reward
-    curve grows up to that frame, with a marker and the value at the current frame."""
+    curve grows up to that frame, with a marker and the value at the current frame.
+    The panel's y axis is labelled at its ends with the lowest and highest reward of
+    the video, as a plot's axis is, so the curve's height reads as a value."""
     n, h, w = frames.shape[:3]
     if len(rewards) != n:
         raise ValueError(f"{len(rewards)} rewards for {n} frames")
@@ -127,7 +130,13 @@ def overlay_frames(
     margin, text_h = 8 + 2 * thick, int(22 * font_scale / 0.35)
 
     lo, hi = float(np.min(rewards)), float(np.max(rewards))
-    xs = margin + (np.arange(n) / max(n - 1, 1)) * (out_w - 2 * margin)
+    decimals = axis_decimals(lo, hi)
+    ends = [(f"{hi:.{decimals}f}", "top"), (f"{lo:.{decimals}f}", "bottom")]
+    if ends[0][0] == ends[1][0]:  # a flat curve: one value, at its height
+        ends = [(ends[0][0], "middle")]
+    label_w = max(cv2.getTextSize(text, FONT, font_scale, 1)[0][0] for text, _ in ends)
+    left = margin + label_w + 4
+    xs = left + (np.arange(n) / max(n - 1, 1)) * (out_w - margin - left)
     top, bottom = text_h + margin // 2, panel_h - margin
     if hi - lo > 1e-12:
         ys = bottom - (rewards.astype(np.float64) - lo) / (hi - lo) * (bottom - top)
@@ -136,20 +145,15 @@ def overlay_frames(
     points = np.stack([xs, ys], axis=1).round().astype(np.int32)
 
     panel = np.full((panel_h, out_w, 3), 20, np.uint8)
-    cv2.line(panel, (margin, bottom), (out_w - margin, bottom), AXIS_RGB, 1, cv2.LINE_AA)
-    cv2.line(panel, (margin, top), (margin, bottom), AXIS_RGB, 1, cv2.LINE_AA)
-    range_text = f"[{lo:.3g}, {hi:.3g}]"
-    (tw, _), _ = cv2.getTextSize(range_text, FONT, font_scale, 1)
-    cv2.putText(
-        panel,
-        range_text,
-        (out_w - margin - tw, text_h - 4),
-        FONT,
-        font_scale,
-        AXIS_RGB,
-        1,
-        cv2.LINE_AA,
-    )
+    cv2.line(panel, (left, bottom), (out_w - margin, bottom), AXIS_RGB, 1, cv2.LINE_AA)
+    cv2.line(panel, (left, top), (left, bottom), AXIS_RGB, 1, cv2.LINE_AA)
+    heights = {"top": top, "bottom": bottom, "middle": round((top + bottom) / 2)}
+    for text, where in ends:
+        (tw, th), _ = cv2.getTextSize(text, FONT, font_scale, 1)
+        y = heights[where]
+        cv2.line(panel, (left - 3, y), (left, y), AXIS_RGB, 1, cv2.LINE_AA)
+        cv2.putText(panel, text, (left - 4 - tw, min(y + th // 2, panel_h - 2)), FONT,
+                    font_scale, AXIS_RGB, 1, cv2.LINE_AA)  # fmt: skip
     for t in range(n):
         canvas = np.zeros((out_h, out_w, 3), np.uint8)
         big = (
@@ -166,10 +170,19 @@ def overlay_frames(
         cv2.circle(
             below, tuple(int(v) for v in points[t]), 2 + 2 * thick, CURVE_RGB, -1, cv2.LINE_AA
         )
-        label = f"t={t}  reward {float(rewards[t]):.3f}"
+        label = f"frame {t}  learned reward {float(rewards[t]):.{decimals + 1}f}"
         cv2.putText(below, label, (margin, text_h - 4), FONT, font_scale, TEXT_RGB, 1, cv2.LINE_AA)
         canvas[fh : fh + panel_h] = below
         yield canvas
+
+
+def axis_decimals(lo: float, hi: float) -> int:
+    """Decimals that tell ``lo`` from ``hi`` without noise: two significant digits of
+    their difference (0.49 -> 2: -0.62 and -0.13), 2 for a flat curve."""
+    span = hi - lo
+    if not span > 1e-12:
+        return 2
+    return int(min(6, max(0, 1 - math.floor(math.log10(span)))))
 
 
 def plot_rewards(
@@ -180,9 +193,11 @@ def plot_rewards(
     overlay: Path | str | None = None,
     device: str = "cpu",
     batch: int = BATCH_FRAMES,
+    fps: float | None = None,
 ) -> list[Path]:
     """Draw the reward plot of ``videos`` into ``out`` (and the overlay video of the one
-    video into ``overlay``); returns the paths written, the figure first."""
+    video into ``overlay``, at ``fps`` or else the video's own rate, so that it plays
+    as long as its source); returns the paths written, the figure first."""
     out = Path(out)
     if not videos:
         raise XirlError("no video given: name at least one video file or frame folder")
@@ -191,6 +206,7 @@ def plot_rewards(
             f"--overlay draws one video: give exactly one VIDEO with it (got {len(videos)})"
         )
     check_figure_path(out)
+    check_fps(fps)
     outputs = [out]
     if overlay is not None:
         overlay = Path(overlay)
@@ -206,9 +222,9 @@ def plot_rewards(
         with staged(*outputs) as temps:
             save_figure(fig, temps[0], out)
             if overlay is not None:
-                write_video_file(
-                    temps[1], overlay, overlay_frames(inputs[0].frames, curves[0].learned)
-                )
+                frames = overlay_frames(inputs[0].frames, curves[0].learned)
+                rate = fps if fps is not None else inputs[0].frame_rate
+                write_video_file(temps[1], overlay, frames, rate)
     finally:
         plt.close(fig)
     return outputs
@@ -282,8 +298,14 @@ def save_figure(fig: plt.Figure, tmp: Path, out: Path) -> None:
         raise XirlError(f"cannot write figure {out}: {' '.join(str(exc).split())}") from exc
 
 
-def write_video_file(tmp: Path, out: Path, frames: Iterator[np.ndarray]) -> int:
+def check_fps(fps: float | None) -> None:
+    """``--fps``, when given, is a positive, finite number of frames per second."""
+    if fps is not None and not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
+        raise XirlError(f"--fps must be above 0 and at most {MAX_FPS} frames per second, got {fps}")
+
+
+def write_video_file(tmp: Path, out: Path, frames: Iterator[np.ndarray], fps: float) -> int:
     try:
-        return codec.write_video(tmp, frames)
+        return codec.write_video(tmp, frames, fps)
     except (OSError, ValueError, cv2.error) as exc:
         raise XirlError(f"cannot write video {out}: {' '.join(str(exc).split())}") from exc
