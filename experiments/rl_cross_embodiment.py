@@ -29,7 +29,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from xirl_core.viz.learning_curves import seed_curve  # noqa: E402
+from xirl_core.viz.learning_curves import curves_figure, seed_curve  # noqa: E402
 
 XIRL = str(Path(sys.executable).with_name("xirl"))
 # reward name -> (pretraining run under --pretrained, or None for the env reward; the
@@ -118,7 +118,7 @@ def per_seed_table(root: Path, embodiment: str, columns: int = 25) -> str:
 
 
 def report(args: argparse.Namespace) -> str:
-    fig, ax = plt.subplots(figsize=(6, 4))
+    drawn = []
     lines = [
         f"held-out {args.embodiment}, `--preset cpu`; mean +- std over seeds at the steps every "
         "seed was evaluated at",
@@ -139,20 +139,17 @@ def report(args: argparse.Namespace) -> str:
             lines.append(f"| {reward} | {len(per_seed)} | | no step common to all seeds | | |")
             continue
         mean, std = values.mean(axis=0), values.std(axis=0)
-        ax.plot(steps, mean, label=f"{reward} ({len(per_seed)} seeds)")
-        ax.fill_between(steps, mean - std, mean + std, alpha=0.2)
+        drawn.append(curve)
         reached = steps[np.flatnonzero(mean >= 0.8)]
         first = f"{reached[0]:,}" if len(reached) else "not reached"
         lines.append(
             f"| {reward} | {len(per_seed)} | {steps[-1]:,} | {mean[-1]:.2f} +- {std[-1]:.2f} | "
             f"{mean.max():.2f} | {first} |"
         )
-    ax.set_xlabel("env steps")
-    ax.set_ylabel("eval success (fraction of debris in the goal)")
-    ax.set_title(f"held-out {args.embodiment}: SAC with each reward")
-    ax.set_ylim(0, 1)
-    ax.legend()
-    fig.tight_layout()
+    # xirl visualize curves' and xirl report's look: one legend below, 50k ticks
+    fig = curves_figure(
+        {"": drawn}, f"held-out {args.embodiment}: SAC with each reward", panel_size=(6.4, 3.6)
+    )
     figure = args.out / f"curves-{args.embodiment}.png"
     fig.savefig(figure, dpi=120)
     plt.close(fig)
