@@ -22,6 +22,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.artist import Artist  # noqa: E402
 
 from xirl_core.errors import RunError  # noqa: E402
 from xirl_core.io import read_jsonl  # noqa: E402
@@ -124,7 +125,7 @@ def curves_figure(
     fig.get_layout_engine().set(wspace=0.06)  # room between one panel's last tick and the next's 0
     for ax, (name, curves) in zip(axes[0], panels.items(), strict=True):
         draw_curves(ax, curves, styles)
-        if n > 1 or name:
+        if name:
             ax.set_title(name)
     axes[0][0].set_ylabel(SUCCESS_LABEL)
     handles = {h.get_label(): h for ax in axes[0] for h in ax.get_legend_handles_labels()[0]}
@@ -170,7 +171,7 @@ def plot_curve_panels(
     return outs
 
 
-def _shared_legend(fig: plt.Figure, handles: list, names: list[str], title: str) -> None:
+def _shared_legend(fig: plt.Figure, handles: list[Artist], names: list[str], title: str) -> None:
     """One legend below the panels, in as many columns (at most 6) as fit the figure's
     width: a wider legend would be cut off at the figure's edges."""
     renderer = fig.canvas.get_renderer()
