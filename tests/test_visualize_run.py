@@ -17,6 +17,7 @@ from test_pretrain import tiny_config
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core.config import PretrainConfig
 from xirl_core.data import frames as codec
 from xirl_core.data.video_input import distinct_labels, load_video
 from xirl_core.errors import DatasetError, XirlError
@@ -25,7 +26,9 @@ from xirl_core.train import write_untrained_run
 from xirl_core.viz.alignment_video import nearest_neighbours, side_by_side_frames
 from xirl_core.viz.embedding_plots import pca_2d, tsne_2d
 from xirl_core.viz.reward_plots import (
+    AXIS_RGB,
     CURVE_RGB,
+    axis_decimals,
     overlay_frames,
     reward_curves,
     reward_figure,
@@ -118,6 +121,48 @@ def test_overlay_curve_grows_with_a_marker():
     assert all(a < b for a, b in zip(curve, curve[1:], strict=False))  # more curve each step
 
 
+@pytest.mark.parametrize(
+    ("lo", "hi", "decimals"), [(-0.62, -0.127, 2), (0.0, 5.0, 1), (1.0, 1.003, 4), (2.0, 2.0, 2)]
+)
+def test_overlay_axis_ends_carry_the_digits_that_tell_them_apart(lo, hi, decimals):
+    assert axis_decimals(lo, hi) == decimals
+
+
+def test_overlay_axis_is_labelled_left_of_it():
+    frames = moving_square(4, 24, COLOURS["longstick"])
+    (first, *_) = overlay_frames(frames, np.array([-0.62, -0.4, -0.2, -0.127]), min_width=96)
+    panel = first[96:].astype(int)
+    grey = (np.abs(panel - np.array(AXIS_RGB)).max(axis=2) < 60).sum(axis=0)
+    axis = int(grey.argmax())  # the y axis is the tallest grey column
+    assert axis > 20 and grey[: axis - 4].sum() > 20  # room for, and pixels of, its labels
+
+
+def fps_clip(folder: Path, fps: float) -> Path:
+    clip = folder / f"clip-{fps:g}.mp4"
+    codec.write_video(clip, moving_square(6, 24, COLOURS["gripper"]), fps=fps)
+    return clip
+
+
+def test_overlay_plays_at_the_source_frame_rate_or_fps(runs, tmp_path):
+    clip = fps_clip(tmp_path, 24)
+    out, overlay = tmp_path / "r.png", tmp_path / "o.mp4"
+    assert invoke("reward", clip, "--run", runs.run, "-o", out, "--overlay", overlay).exit_code == 0
+    assert codec.video_fps(overlay) == pytest.approx(24)
+    result = invoke("reward", clip, "--run", runs.run, "-o", out, "--overlay", overlay, "--fps", 5)
+    assert result.exit_code == 0, result.output
+    assert codec.video_fps(overlay) == pytest.approx(5)
+
+
+def test_alignment_plays_at_the_query_frame_rate(runs, tmp_path):
+    out = tmp_path / "a.mp4"
+    for query, fps in [(fps_clip(tmp_path, 30), 30), (runs.data / "train" / "gripper" / "0", 8)]:
+        result = invoke(
+            "alignment", runs.run, "--query", query, "--reference", runs.clip, "-o", out
+        )
+        assert result.exit_code == 0, result.output
+        assert codec.video_fps(out) == pytest.approx(fps)  # a frame folder: the env's rate
+
+
 # -- alignment -------------------------------------------------------------------------
 def test_nearest_neighbours_use_squared_euclidean():
     reference = np.array([[0.0, 0.0], [10.0, 0.0], [1.0, 1.0], [0.0, 3.0]])
@@ -198,6 +243,32 @@ def test_embedding_plot_of_some_embodiments(runs, tmp_path):
     assert is_png(out)
 
 
+def test_embedding_plot_marks_the_held_out_body(runs, tmp_path, monkeypatch):
+    from xirl_core.viz import embedding_plots
+
+    config = tiny_config(runs.data).to_dict()
+    config["data"]["holdout"] = "longstick"
+    run = write_untrained_run(PretrainConfig.model_validate(config), tmp_path / "held-out")
+    drawn = []
+
+    def keep(*args):
+        drawn.append(real(*args))
+        return drawn[-1]
+
+    real = embedding_plots.embedding_figure
+    monkeypatch.setattr(embedding_plots, "embedding_figure", keep)
+    embedding_plots.plot_embeddings(run, runs.data, tmp_path / "emb.png")
+    (fig,) = drawn
+    (ax,) = [a for a in fig.axes if a.get_legend() is not None]
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts == ["gripper (2)", "longstick (2, held out)"]
+    assert "longstick held out of training" in ax.get_title()
+    seen, held = ax.collections[:2], ax.collections[2:]  # two videos each
+    assert all(c.get_zorder() > d.get_zorder() for c in held for d in seen)  # drawn on top
+    triangle, dot = (len(c.get_paths()[0].vertices) for c in (held[0], seen[0]))
+    assert triangle == 4 and dot > 4  # another marker
+
+
 # -- inputs and refusals ---------------------------------------------------------------
 def test_load_video_orders_frames_numerically(tmp_path):
     folder = tmp_path / "clip"
@@ -270,6 +341,14 @@ ERROR_CASES = {
     "reward-bad-device": (
         "reward {video} --run {run} -o {out}/r.png --device tpu",
         "unknown device",
+    ),
+    "reward-zero-fps": (
+        "reward {video} --run {run} -o {out}/r.png --overlay {out}/o.mp4 --fps 0",
+        "--fps must be above 0",
+    ),
+    "alignment-nan-fps": (
+        "alignment {run} --query {video} --reference {video} -o {out}/a.mp4 --fps nan",
+        "--fps must be above 0",
     ),
     "alignment-not-a-run": (
         "alignment {bad}/not-a-run --query {video} --reference {video} -o {out}/a.mp4",
