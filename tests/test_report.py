@@ -157,6 +157,8 @@ def test_report_gives_no_tau_for_a_pretraining_still_running(sweep_dir, tmp_path
 def test_report_refuses_a_sweep_without_results(sweep_dir, tmp_path):
     for metrics in (sweep_dir / "rl").glob("*/metrics.jsonl"):
         metrics.unlink()
+    for cell in read_plan(sweep_dir).of_stage("eval-alignment"):
+        (sweep_dir / cell.path).unlink(missing_ok=True)
     with pytest.raises(RunError, match="has an evaluation yet"):
         write_report(sweep_dir, tmp_path / "r")
     result = CliRunner().invoke(app, ["report", str(tmp_path), "-o", str(tmp_path / "r")])
@@ -187,3 +189,39 @@ def test_report_figure_has_a_readable_title_and_one_legend(sweep_dir, tmp_path, 
     # gripper's tcc has 2 seeds, the rest 3: the counts go beside the names
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
     assert texts == ["tcc (2-3 seeds)", "env (3 seeds)"]
+
+
+def _scene_entry(margin: float) -> dict:
+    return {
+        "finish_margin": margin,
+        "worst_finished": {"name": "3 in, robot aside", "reward": -0.2},
+        "best_unfinished": {"name": "2 in, robot parked in the goal zone", "reward": -0.2 - margin},
+        "scenes": [],
+    }
+
+
+def test_report_of_encoders_only_gives_their_tau_and_finish_margins(sweep_dir, tmp_path):
+    """A sweep whose RL has not run reports its encoders: tau and the scene check."""
+    for metrics in (sweep_dir / "rl").glob("*/metrics.jsonl"):
+        metrics.unlink()
+    plan = read_plan(sweep_dir)
+    for cell in plan.of_stage("eval-alignment"):
+        emb = cell.axes["embodiment"]
+        report = {
+            "holdout": emb,
+            "embodiments": {emb: {"cross": {"kendall_tau": 0.8 if emb == "longstick" else 0.5}}},
+            "scenes": {"longstick": _scene_entry(0.1), "gripper": _scene_entry(-0.05)},
+        }
+        (sweep_dir / cell.path).parent.mkdir(parents=True, exist_ok=True)
+        (sweep_dir / cell.path).write_text(json.dumps(report))
+    written = write_report(sweep_dir, tmp_path / "r")
+    assert [p.name for p in written] == ["encoders.md", "encoders.csv"]
+    markdown = (tmp_path / "r" / "encoders.md").read_text()
+    assert "| tcc | longstick | 0.800 | **+0.100** | -0.050 |" in markdown
+    assert (
+        "| tcc | gripper | 0.500 | +0.100 | **-0.050** | 3 in, robot aside vs 2 in, robot parked"
+        in (markdown)
+    )
+    with open(tmp_path / "r" / "encoders.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4 and {r["finish_margin"] for r in rows} == {"0.1000", "-0.0500"}

@@ -19,6 +19,12 @@ From the sweep's plan (``sweep.json``) and its RL runs' ``metrics.jsonl``
   (``within``, else ``valid/tau/{emb}``). A pretraining still running has no tau in
   the table: its last validation is not the encoder the RL runs will use.
 
+- ``encoders.md`` / ``encoders.csv``: every evaluated encoder (an eval-alignment cell):
+  its Kendall's tau on the body it was not trained on (cross setting) and, when the
+  cell ran the scene check (``scenes=true``), the finish margin on each body with the
+  scenes that decide it (xirl_core.evaluation.scenes). A sweep of encoders only, with
+  no RL stage, reports these tables alone.
+
 A line is an algorithm, with its preset and variant when the grid has several. Runs
 with no evaluation yet are left out (the table says how many seeds it averages), so a
 report of a sweep still running shows what exists so far. Every file is renamed into
@@ -45,6 +51,7 @@ NOT_REACHED = "not reached"
 FIGURES = ("curves.png", "curves.pdf")
 TABLES = ("results.md", "results.csv")
 PER_SEED = ("per_seed.md", "per_seed.csv")
+ENCODERS = ("encoders.md", "encoders.csv")
 PER_SEED_COLUMNS = 10
 
 
@@ -125,8 +132,12 @@ def write_report(sweep_dir: Path, out_dir: Path) -> list[Path]:
     from xirl_core.viz.learning_curves import plot_curve_panels
 
     plan, rows, panels = sweep_results(sweep_dir)
-    if not panels:
-        raise RunError(f"no RL run of the sweep in {sweep_dir} has an evaluation yet")
+    encoders = encoder_rows(plan)
+    if not panels and not encoders:
+        raise RunError(
+            f"no RL run of the sweep in {sweep_dir} has an evaluation yet, and no encoder "
+            "has been evaluated (eval-alignment)"
+        )
     out_dir = Path(out_dir)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -134,16 +145,107 @@ def write_report(sweep_dir: Path, out_dir: Path) -> list[Path]:
         raise XirlError(f"cannot create {out_dir}: {exc}") from exc
     grid = plan.grid if isinstance(plan.grid, dict) else plan.grid.to_dict()
     name = grid.get("name") or Path(sweep_dir).name
-    figures = [out_dir / f for f in FIGURES]
-    written = plot_curve_panels(panels, figures, title=figure_title(grid, name))
-    md, csv_path = (out_dir / t for t in TABLES)
-    atomic_write_bytes(md, markdown_table(rows, name, grid.get("setting", "cross")).encode())
-    atomic_write_bytes(csv_path, csv_table(rows).encode())
-    runs = seed_runs(plan)
-    seed_md, seed_csv = (out_dir / t for t in PER_SEED)
-    atomic_write_bytes(seed_md, per_seed_markdown(runs, name).encode())
-    atomic_write_bytes(seed_csv, per_seed_csv(runs).encode())
-    return [*written, md, csv_path, seed_md, seed_csv]
+    written: list[Path] = []
+    if panels:
+        figures = [out_dir / f for f in FIGURES]
+        written += plot_curve_panels(panels, figures, title=figure_title(grid, name))
+        md, csv_path = (out_dir / t for t in TABLES)
+        atomic_write_bytes(md, markdown_table(rows, name, grid.get("setting", "cross")).encode())
+        atomic_write_bytes(csv_path, csv_table(rows).encode())
+        runs = seed_runs(plan)
+        seed_md, seed_csv = (out_dir / t for t in PER_SEED)
+        atomic_write_bytes(seed_md, per_seed_markdown(runs, name).encode())
+        atomic_write_bytes(seed_csv, per_seed_csv(runs).encode())
+        written += [md, csv_path, seed_md, seed_csv]
+    if encoders:
+        enc_md, enc_csv = (out_dir / t for t in ENCODERS)
+        atomic_write_bytes(enc_md, encoders_markdown(encoders, name).encode())
+        atomic_write_bytes(enc_csv, encoders_csv(encoders).encode())
+        written += [enc_md, enc_csv]
+    return written
+
+
+@dataclass(frozen=True)
+class EncoderRow:
+    """One evaluated encoder: tau on its held-out body and the finish margin per body."""
+
+    label: str
+    holdout: str | None
+    tau_cross: float | None
+    margins: dict[str, float]
+    deciding: dict[str, tuple[str, str]]  # body -> (worst finished, best unfinished) names
+
+
+def encoder_rows(plan: Plan) -> list[EncoderRow]:
+    """Every eval-alignment cell whose JSON report exists, in the plan's order."""
+    axes = (plan.grid if isinstance(plan.grid, dict) else plan.grid.to_dict()).get("axes", {})
+    several_presets = len(axes.get("presets", [])) > 1
+    out = []
+    for cell in plan.of_stage("eval-alignment"):
+        try:
+            report = json.loads(plan.abs(cell.path).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        where = cell.axes
+        label = where.get("algorithm", cell.name)
+        if several_presets:
+            label += f" ({where.get('preset')})"
+        if where.get("variant"):
+            label += f" [{where['variant']}]"
+        holdout = report.get("holdout")
+        entry = (report.get("embodiments") or {}).get(holdout) or {}
+        tau = (entry.get("cross") or {}).get("kendall_tau")
+        scenes = report.get("scenes") or {}
+        out.append(
+            EncoderRow(
+                label,
+                holdout,
+                None if tau is None else float(tau),
+                {b: float(v["finish_margin"]) for b, v in scenes.items()},
+                {
+                    b: (v["worst_finished"]["name"], v["best_unfinished"]["name"])
+                    for b, v in scenes.items()
+                },
+            )
+        )
+    return out
+
+
+def encoders_markdown(rows: Sequence[EncoderRow], name: str) -> str:
+    bodies = list(dict.fromkeys(b for r in rows for b in r.margins))
+    lines = [
+        f"# {name}: encoders",
+        "",
+        "tau x: Kendall's tau of the held-out body's videos against the other bodies'. "
+        "Finish margin: the reward of the worst finished scene minus that of the best "
+        "unfinished one (positive: the reward's optimum is the task); the held-out "
+        "body's in bold, with the scenes that decide it.",
+        "",
+        "| encoder | held out | tau x | " + " | ".join(bodies) + " | deciding scenes (held out) |",
+        "|---|---|---|" + "---|" * len(bodies) + "---|",
+    ]
+    for r in rows:
+        margins = []
+        for b in bodies:
+            text = "-" if b not in r.margins else f"{r.margins[b]:+.3f}"
+            margins.append(f"**{text}**" if b == r.holdout and b in r.margins else text)
+        worst, best = r.deciding.get(r.holdout or "", ("-", "-"))
+        deciding = "-" if worst == "-" else f"{worst} vs {best}"
+        tau = "-" if r.tau_cross is None else f"{r.tau_cross:.3f}"
+        lines.append(
+            f"| {r.label} | {r.holdout or '-'} | {tau} | {' | '.join(margins)} | {deciding} |"
+        )
+    return "\n".join([*lines, ""])
+
+
+def encoders_csv(rows: Sequence[EncoderRow]) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["encoder", "holdout", "tau_cross", "body", "finish_margin"])
+    for r in rows:
+        for body, margin in (r.margins or {"": None}).items():
+            writer.writerow([r.label, r.holdout or "", _num(r.tau_cross), body, _num(margin)])
+    return buf.getvalue()
 
 
 def figure_title(grid: dict[str, Any], name: str) -> str:
