@@ -87,7 +87,8 @@ UNFINISHED: tuple[Scene, ...] = (
 FINISHED: tuple[Scene, ...] = (
     Scene("3 in, robot below the 2", THREE_IN, ((0.4, 0.8, UP),)),
     Scene("3 in, robot below the 3rd", THREE_IN, ((LEFT_SLOT, 0.8, UP),)),
-    Scene("3 in, robot in the goal zone", PACKED_IN, _parked(-0.6), LEFT),
+    Scene("3 in, robot parked between them", THREE_IN, _parked(-0.32), LEFT),
+    Scene("3 in, packed, robot in the goal zone", PACKED_IN, _parked(-0.6), LEFT),
     Scene("3 in, robot aside", THREE_IN, (ASIDE,)),
     Scene("3 in, robot at the start", THREE_IN, (START,)),
 )
