@@ -87,6 +87,36 @@ def test_resume_continues_and_an_existing_run_needs_it(tiny_dataset, tmp_path):
     assert changed.exit_code == 1 and "loss.temperature: 0.1 -> 0.3" in changed.stderr
 
 
+def test_a_run_resumes_from_any_directory(tiny_dataset, tmp_path, monkeypatch):
+    (tmp_path / "project").mkdir()
+    (tmp_path / "project" / "data").symlink_to(tiny_dataset)
+    monkeypatch.chdir(tmp_path / "project")
+    assert run("--data", "data", "--out", "run", *TINY).exit_code == 0
+    stored = PretrainConfig.load_yaml(tmp_path / "project" / "run" / "config.yaml")
+    assert stored.data.root == tmp_path / "project" / "data"  # absolute, not as typed
+    monkeypatch.chdir(tmp_path)
+    more = run("--resume", "--out", "project/run", "--max-iters", "3")
+    assert more.exit_code == 0, more.output
+    assert rf.load_checkpoint(tmp_path / "project" / "run")["iteration"] == 3
+
+
+def test_an_older_run_with_relative_paths_still_resumes(tiny_dataset, tmp_path, monkeypatch):
+    """Run folders written before paths were stored absolute hold them as typed,
+    relative to where the run was started: resumed from there they are the same run."""
+    (tmp_path / "data").symlink_to(tiny_dataset)
+    monkeypatch.chdir(tmp_path)
+    assert run("--data", "data", "--out", "run", *TINY).exit_code == 0
+    path = tmp_path / "run" / "config.yaml"
+    for iters, command in ((3, ["--resume"]), (4, ["--resume", "--data", "data", *TINY])):
+        old = yaml.safe_load(path.read_text())
+        old["data"]["root"] = "data"
+        path.write_text(yaml.safe_dump(old, sort_keys=False))
+        more = run(*command, "--out", "run", "--max-iters", str(iters))
+        assert more.exit_code == 0, more.output
+        assert PretrainConfig.load_yaml(path).data.root == tmp_path / "data"
+        assert rf.load_checkpoint(tmp_path / "run")["iteration"] == iters
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

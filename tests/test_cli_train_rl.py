@@ -69,7 +69,12 @@ def test_learned_reward_defaults_to_the_pretraining_runs_folder(tcc_run, monkeyp
     assert result.exit_code == 0, result.output
     config = RLConfig.load_yaml(tcc_run / "runs/rl/xirl-longstick-s0/config.yaml")
     assert config.reward == "learned+env" and config.env_reward_weight == 2.0
-    assert config.reward_run.as_posix() == "runs/pretrain/tcc-holdout-longstick"
+    # stored absolute: a resume from another directory finds the same reward
+    assert config.reward_run == tcc_run / "runs/pretrain/tcc-holdout-longstick"
+    monkeypatch.chdir(tcc_run / "runs")
+    more = invoke("--resume", "--out", "rl/xirl-longstick-s0", "--steps", "96")
+    assert more.exit_code == 0, more.output
+    assert read_metrics(tcc_run / "runs/rl/xirl-longstick-s0/metrics.jsonl")[-1]["step"] == 96
 
 
 def test_paper_preset_takes_the_spec_steps():

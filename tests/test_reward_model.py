@@ -99,6 +99,11 @@ def test_refuses_a_run_without_a_goal(tiny_dataset, tmp_path):
         load_reward(folder)
 
 
+def test_a_missing_run_is_named_missing(tmp_path):
+    with pytest.raises(RewardError, match=f"no pretraining run at {tmp_path / 'gone'} "):
+        load_reward(tmp_path / "gone")
+
+
 def test_refuses_a_checkpoint_changed_since_the_goal(run, tmp_path):
     import shutil
 

@@ -8,6 +8,7 @@ instead of a silently ignored setting.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
@@ -67,6 +68,26 @@ class XirlConfig(BaseModel):
     def field_help(cls, name: str) -> str:
         """The field's description, for CLI help texts built from the model."""
         return cls.model_fields[name].description or ""
+
+
+def absolute_paths(config: C) -> C:
+    """``config`` with every relative path (at any depth) made absolute against the
+    working directory, ``..`` folded away.
+
+    A run folder stores its config, and whatever reads it later (``--resume``, the
+    reward of a pretraining run, ``embed-goal``) may run from another directory, where
+    a relative dataset or reward path names another folder or none. Applied to a stored
+    config of an older run (which kept paths as typed), it reads them as relative to
+    the working directory, as that run did: the two compare equal when resumed from
+    where the run was started.
+    """
+    updates: dict[str, Any] = {}
+    for name, value in config:
+        if isinstance(value, Path) and not value.is_absolute():
+            updates[name] = Path(os.path.abspath(value.expanduser()))
+        elif isinstance(value, XirlConfig):
+            updates[name] = absolute_paths(value)
+    return config.model_copy(update=updates) if updates else config
 
 
 def flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

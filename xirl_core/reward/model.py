@@ -228,6 +228,8 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
     """The reward of a pretraining run whose goal ``xirl embed-goal`` has embedded."""
     run = Path(run_dir)
     refuse_other_kind(run, PRETRAINING_RUN, RewardError)  # else "embed its goal first"
+    if not run.is_dir():  # else "has no reward.json", as if the run were there
+        raise RewardError(f"no pretraining run at {run} (made by `xirl pretrain`)")
     path = run / REWARD_FILE
     if not path.is_file():
         raise RewardError(

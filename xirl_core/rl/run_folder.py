@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 import xirl_core
-from xirl_core.config.base import settings_diff
+from xirl_core.config.base import absolute_paths, settings_diff
 from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig
 from xirl_core.errors import XirlError
 from xirl_core.folder_kinds import RL_RUN, refuse_other_kind
@@ -42,8 +42,8 @@ def check_run_dir(out_dir: Path, config: RLConfig) -> bool:
     cfg_path = out_dir / CONFIG_FILE
     if cfg_path.exists():
         refuse_other_kind(out_dir, RL_RUN)
-        saved = RLConfig.load_yaml(cfg_path)
-        changed = settings_diff(saved.fingerprint(), config.fingerprint())
+        saved = absolute_paths(RLConfig.load_yaml(cfg_path))
+        changed = settings_diff(saved.fingerprint(), absolute_paths(config).fingerprint())
         if changed:
             raise XirlError(
                 f"{out_dir} holds a run with other settings ({', '.join(changed)}); only "

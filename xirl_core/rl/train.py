@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from xirl_core.config.base import absolute_paths
 from xirl_core.config.rl import RLConfig, SACConfig
 from xirl_core.devices import resolve_device
 from xirl_core.errors import XirlError
@@ -342,6 +343,7 @@ def train_sac(
     the same ``steps`` writes nothing; with more steps it trains on.
     """
     out_dir = Path(out_dir)
+    config = absolute_paths(config)  # the stored config reads the same from anywhere
     # All three fail before any file is written: the folder is made only under its lock.
     reward = make_reward(config, reward_model, resolve_device(config.device))
     check_run_dir(out_dir, config)

@@ -60,7 +60,7 @@ import torch
 from xirl_core import __version__
 from xirl_core.algos import ALGORITHMS
 from xirl_core.algos.base import Algorithm
-from xirl_core.config.base import settings_diff
+from xirl_core.config.base import absolute_paths, settings_diff
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
 from xirl_core.data.frame_cache import FrameCache
@@ -108,6 +108,7 @@ def pretrain(
     after ``on_start`` and still leaves the folder as it was.
     """
     run = Path(out_dir)
+    config = absolute_paths(config)  # the stored config reads the same from anywhere
     _preflight(config, run)
     if on_start is not None:
         on_start()
@@ -217,7 +218,7 @@ def _check_folder(run: Path, config: PretrainConfig) -> None:
     path = run / rf.CONFIG_FILE
     if path.is_file():
         old = rf.load_config(run)  # which refuses an RL run's folder by name
-        diff = settings_diff(old.fingerprint(), config.fingerprint())
+        diff = settings_diff(absolute_paths(old).fingerprint(), config.fingerprint())
         if diff:
             raise RunError(
                 f"{run} holds a run with other settings ({'; '.join(diff)}); "
