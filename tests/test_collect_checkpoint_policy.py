@@ -213,7 +213,7 @@ def test_embodiment_is_checked_again_when_changed_later(tmp_path, run):
         ("{foreign}", [], ["is not an RL run", "no RL run config"]),
         ("{untrained}", [], ["has no checkpoint"]),
         ("{run}", ["--embodiments", "gripper"], ["longstick policy", "not gripper"]),
-        ("{damaged}", [], ["cannot read an SAC actor"]),
+        ("{damaged}", [], ["latest.pt is corrupt", "not tensors and plain values"]),
     ],
 )
 def test_bad_checkpoints_are_one_error_line(tmp_path, run, target, extra, needles):

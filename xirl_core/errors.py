@@ -27,3 +27,7 @@ class RunError(XirlError):
 
 class RewardError(RunError):
     """A run has no usable reward: no ``reward.json``, or a checkpoint that changed since."""
+
+
+class CorruptCheckpointError(RunError):
+    """A checkpoint file that exists but does not load (truncated, overwritten, damaged)."""

@@ -160,7 +160,7 @@ def pretrain(
             typer.echo(f"run: {run_dir}  (preset {config.preset or 'none'})", err=True)
 
         def note(text: str) -> None:
-            console.print(text, markup=False, highlight=False)
+            console.print(text, markup=False, highlight=False, soft_wrap=True)
 
         with interruptible("pretrain", run_dir, progress.bar):
             run_pretrain(config, run_dir, on_log=progress, on_note=note, on_start=started)

@@ -189,8 +189,11 @@ class RLConfig(XirlConfig):
     log_every: int = Field(
         1000, ge=1, description="Write train/ metrics every this many env transitions."
     )
+    # 5000, with each evaluation: a hard kill loses at most that many transitions. Saving
+    # the buffer took 1.7 us a transition (0.86 s at 500k, a local disk), about 1% of a
+    # 500k-step CPU run at 100 env steps/s, against 0.5% every 10k.
     checkpoint_every: int = Field(
-        10_000,
+        5000,
         ge=1,
         description="Save checkpoints/latest.pt (and the replay buffer) every "
         "this many env transitions.",

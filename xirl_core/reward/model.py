@@ -248,15 +248,17 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
             f"unknown reward kind {info.get('kind')!r} in {path}; known: "
             f"{', '.join(REWARD_KINDS)}; {redo}"
         )
-    actual = file_sha256(checkpoint) if checkpoint.is_file() else "(missing)"
-    if actual != expected:
+    # Loaded before the digest is compared: a checkpoint that does not load is corrupt,
+    # and that (not "another checkpoint than the goal's") is what to tell.
+    embedder = rf.load_embedder(run, device, checkpoint) if checkpoint.is_file() else None
+    actual = file_sha256(checkpoint) if embedder is not None else "(missing)"
+    if embedder is None or actual != expected:
         raise RewardError(
             f"the checkpoint {checkpoint} is not the one {run}'s goal was embedded with "
             f"(sha256 {actual[:12]} != {expected[:12]}); {redo}"
         )
     render = info.get("render_size")
     render_size = tuple(render) if isinstance(render, list) else render
-    embedder = rf.load_embedder(run, device, checkpoint)
     try:
         return kind.load(run, info, embedder, render_size)
     except (OSError, ValueError, KeyError, TypeError) as exc:

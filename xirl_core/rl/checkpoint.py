@@ -20,7 +20,8 @@ from typing import Any
 
 import torch
 
-from xirl_core.errors import XirlError
+from xirl_core.checkpoint_files import load_torch_checkpoint
+from xirl_core.errors import CorruptCheckpointError
 from xirl_core.io import atomic_write_bytes, is_temp_name, temp_sibling
 from xirl_core.rl.buffer import ReplayBuffer
 
@@ -44,21 +45,34 @@ def save_checkpoint(folder: Path, state: dict[str, Any], buffer: ReplayBuffer, t
             shutil.rmtree(tmp)
     buf = io.BytesIO()
     torch.save({**state, "buffer_dir": name}, buf)
-    atomic_write_bytes(folder / LATEST, buf.getvalue())
-    for old in folder.iterdir():
-        stale = old.name.startswith(BUFFER_PREFIX) and old.name != name
+    try:
+        atomic_write_bytes(folder / LATEST, buf.getvalue())
+    except OSError:  # no space, no permission: the old pair stays, this buffer goes
+        shutil.rmtree(final, ignore_errors=True)
+        raise
+    remove_stale_buffers(folder, name)
+
+
+def remove_stale_buffers(folder: Path, kept: str) -> None:
+    """Delete the buffer folders (and temporary ones) of ``folder`` but ``kept``, the one
+    latest.pt names: those of older saves, and one a save killed before it wrote
+    latest.pt left behind (``load_checkpoint`` calls it for the trainer, which holds the
+    folder)."""
+    for old in Path(folder).iterdir():
+        stale = old.name.startswith(BUFFER_PREFIX) and old.name != kept
         if old.is_dir() and (stale or is_temp_name(old.name)):
             shutil.rmtree(old, ignore_errors=True)
 
 
 def load_checkpoint(folder: Path) -> tuple[dict[str, Any], ReplayBuffer] | None:
-    """(state, buffer) of the last save in ``folder``; None if there is none."""
+    """(state, buffer) of the last save in ``folder``, the buffer folders it does not name
+    deleted; None if there is none. For the trainer resuming in ``folder`` only."""
     path = Path(folder) / LATEST
     if not path.exists():
         return None
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several types for a damaged file
-        raise XirlError(f"cannot read checkpoint {path}: {exc}") from exc
+    state = load_torch_checkpoint(path)
+    if not isinstance(state, dict) or not isinstance(state.get("buffer_dir"), str):
+        raise CorruptCheckpointError(f"checkpoint {path} is corrupt (it names no replay buffer)")
     buffer = ReplayBuffer.load(Path(folder) / state["buffer_dir"])
+    remove_stale_buffers(folder, state["buffer_dir"])
     return state, buffer

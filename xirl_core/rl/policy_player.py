@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from xirl_core.checkpoint_files import load_torch_checkpoint
 from xirl_core.config.collect import CHECKPOINT_PREFIX, is_checkpoint_policy
 from xirl_core.config.rl import RLConfig
 from xirl_core.errors import RunError, XirlError
@@ -174,11 +175,11 @@ def load_checkpoint_policy(path: str | Path | PolicyCheckpoint) -> CheckpointPol
     """The ``CheckpointPolicy`` of an RL run (``path`` as ``locate_checkpoint`` takes it),
     on the CPU."""
     ckpt = path if isinstance(path, PolicyCheckpoint) else locate_checkpoint(path)
+    state = load_torch_checkpoint(ckpt.file)
     try:
-        state = torch.load(ckpt.file, map_location="cpu", weights_only=True)
         weights = state["agent"]["actor"]
-    except Exception as exc:  # torch raises several types for a damaged file
-        raise RunError(f"cannot read an SAC actor from checkpoint {ckpt.file}: {exc}") from exc
+    except (KeyError, TypeError) as exc:
+        raise RunError(f"checkpoint {ckpt.file} holds no SAC actor (no {exc})") from exc
     c = ckpt.config
     first = weights.get("net.0.weight")
     if first is None or first.ndim != 2:

@@ -118,7 +118,7 @@ def pretrain(
     try:
         trainer = _Trainer(config, run, on_log, on_note)
         trainer.prepare()
-        with _claimed_folder(run, config, trainer.checkpoint):
+        with _claimed_folder(run, config, trainer.checkpoint, trainer.corrupt):
             trainer.run()
     finally:
         torch.set_num_threads(previous_threads)
@@ -237,11 +237,15 @@ def _check_folder(run: Path, config: PretrainConfig) -> None:
 
 
 @contextlib.contextmanager
-def _claimed_folder(run: Path, config: PretrainConfig, read: Path | None) -> Iterator[None]:
-    """Lock the folder (making it), write (or update) config.yaml, and hold the lock for
-    the block. ``_check_folder`` ran before the inputs were read, the checkpoint ``read``
-    among them; another process may have trained in the folder since, so both are
-    checked again under the lock, before anything is written."""
+def _claimed_folder(
+    run: Path, config: PretrainConfig, read: Path | None, corrupt: list[tuple[Path, str]]
+) -> Iterator[None]:
+    """Lock the folder (making it), write (or update) config.yaml, drop the ``corrupt``
+    checkpoints the resume fell back past (else the newest name would still be a file
+    that does not load), and hold the lock for the block. ``_check_folder`` ran before
+    the inputs were read, the newest checkpoint ``read`` among them; another process
+    may have trained in the folder since, so both are checked again under the lock,
+    before anything is written."""
     with folder_lock(run, "pretrain"):
         _check_folder(run, config)
         if rf.latest_checkpoint(run) != read:
@@ -250,6 +254,8 @@ def _claimed_folder(run: Path, config: PretrainConfig, read: Path | None) -> Ite
                 "run the command again to resume from its new checkpoint"
             )
         config.save_yaml(run / rf.CONFIG_FILE)
+        for path, _reason in corrupt:
+            path.unlink(missing_ok=True)
         yield
 
 
@@ -294,7 +300,9 @@ class _Trainer:
         self.elapsed = 0.0
         self.window = _LogWindow()
         self.init_weights = "random"
-        self.checkpoint: Path | None = None  # the one ``prepare`` resumed from
+        self.checkpoint: Path | None = None  # the newest file when ``prepare`` looked
+        self.resumed_from: Path | None = None  # the newest that loads, resumed from
+        self.corrupt: list[tuple[Path, str]] = []  # newer ones that do not, with why
         self.board: Any = None  # made by ``run``: its folder is part of the run folder
         try:  # a resumed run keeps the time it was first started and its initial weights
             previous = rf.load_metadata(run)
@@ -309,12 +317,10 @@ class _Trainer:
         claimed. Decoding is the slow part, done once, for ``run`` to train on."""
         cfg = self.config
         self.checkpoint = rf.latest_checkpoint(self.run_dir)
-        state = (
-            rf.load_checkpoint(self.run_dir, self.device, self.checkpoint)
-            if self.checkpoint
-            else None
-        )
-        if state is not None:
+        found = rf.newest_readable_checkpoint(self.run_dir, self.device)
+        state = None
+        if found is not None:
+            self.resumed_from, state, self.corrupt = found
             self._restore(state)
             self.resumed = True
         else:
@@ -350,6 +356,11 @@ class _Trainer:
         """Train from where ``prepare`` left off, in the claimed folder."""
         assert self.validator is not None, "prepare() comes first"
         cfg = self.config
+        for path, reason in self.corrupt:
+            self.on_note(
+                f"warning: {reason}; resuming from {self.resumed_from} instead, and {path.name} "
+                "is dropped"
+            )
         if self.resumed:
             self.on_note(f"resuming {self.run_dir} at iteration {self.iteration}")
         else:

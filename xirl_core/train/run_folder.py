@@ -25,8 +25,9 @@ from typing import Any
 
 import torch
 
+from xirl_core.checkpoint_files import load_torch_checkpoint
 from xirl_core.config.pretrain import PretrainConfig
-from xirl_core.errors import RunError
+from xirl_core.errors import CorruptCheckpointError, RunError
 from xirl_core.folder_kinds import PRETRAINING_RUN, refuse_other_kind
 from xirl_core.io import atomic_write_bytes, atomic_write_json, read_jsonl
 from xirl_core.models.embedder import Embedder
@@ -127,10 +128,29 @@ def load_checkpoint(
     path = latest_checkpoint(run_dir) if path is None else Path(path)
     if path is None:
         raise RunError(f"no checkpoint in {Path(run_dir) / CHECKPOINT_DIR} (run `xirl pretrain`)")
-    try:
-        return torch.load(path, map_location=device, weights_only=True)
-    except Exception as exc:  # torch raises several types for corrupt files
-        raise RunError(f"unreadable checkpoint {path}: {exc}") from exc
+    return load_torch_checkpoint(path, device)
+
+
+def newest_readable_checkpoint(
+    run_dir: Path, device: str | torch.device = "cpu"
+) -> tuple[Path, dict[str, Any], list[tuple[Path, str]]] | None:
+    """(path, state, skipped) of the newest checkpoint that loads, ``skipped`` the newer
+    ones that do not (each with its error); None if the run has no checkpoint.
+
+    A resume falls back past a damaged newest file to the older ones the run keeps
+    (``keep_checkpoints``), so one bad file costs the iterations since the one before,
+    not the run. Raises ``CorruptCheckpointError`` when none loads."""
+    skipped: list[tuple[Path, str]] = []
+    for path in reversed(list_checkpoints(run_dir)):
+        try:
+            return path, load_checkpoint(run_dir, device, path), skipped
+        except CorruptCheckpointError as exc:
+            skipped.append((path, str(exc)))
+    if skipped:
+        raise CorruptCheckpointError(
+            f"every checkpoint of {run_dir} is corrupt ({skipped[0][1]}); nothing to resume"
+        )
+    return None
 
 
 def read_metrics(run_dir: Path) -> list[dict[str, Any]]:
@@ -159,7 +179,16 @@ def load_embedder(
     config = load_config(run_dir)
     if checkpoint is None:
         checkpoint = model_checkpoint(run_dir)
-    state = load_checkpoint(run_dir, device="cpu", path=checkpoint)
+    try:
+        state = load_checkpoint(run_dir, device="cpu", path=checkpoint)
+    except CorruptCheckpointError as exc:
+        older = [p for p in list_checkpoints(run_dir) if p != checkpoint]
+        if not older:
+            raise
+        raise CorruptCheckpointError(
+            f"{exc}; `xirl pretrain --resume --out {run_dir}` redoes it from the newest "
+            "checkpoint that loads"
+        ) from exc
     encoder = build_encoder(config.model)
     try:
         encoder.load_state_dict(state["model"])
