@@ -1,4 +1,4 @@
-"""What every training command shares: its progress bar, the rules of ``--resume``, and
+"""What every training command shares: the rules of ``--resume``, and
 how an interrupted run is reported (the run folder keeps its last checkpoint), whether
 Ctrl-C or a SIGTERM (``kill``, a cluster scheduler's pre-emption) stopped it."""
 
@@ -12,17 +12,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from xirl_cli.errors import fail
+from xirl_cli.progress import RunProgress
 from xirl_core.folder_kinds import refuse_other_kind
 
 EXIT_INTERRUPTED = 130  # the shell's convention for a run ended by SIGINT (128 + 2)
@@ -40,34 +32,6 @@ DeviceOption = Annotated[str | None, typer.Option(help="auto, cpu or cuda.")]
 ResumeOption = Annotated[
     bool, typer.Option("--resume", help="Continue the run in --out from its last checkpoint.")
 ]
-
-
-class RunBar:
-    """A rich bar with text fields, started at the first update, so a run refused up front
-    prints only its error."""
-
-    def __init__(self, label: str, total: int, fields: tuple[str, ...], console: Console) -> None:
-        self.progress = Progress(
-            TextColumn(label),
-            BarColumn(),
-            MofNCompleteColumn(),
-            *(TextColumn(f"{{task.fields[{name}]}}") for name in fields),
-            TimeElapsedColumn(),
-            TimeRemainingColumn(),
-            console=console,
-        )
-        self.task = self.progress.add_task(label, total=total, **dict.fromkeys(fields, ""))
-        self.started = False
-
-    def update(self, completed: int, **fields: str) -> None:
-        if not self.started:
-            self.progress.start()
-            self.started = True
-        self.progress.update(self.task, completed=completed, **fields)
-
-    def stop(self) -> None:
-        if self.started:
-            self.progress.stop()
 
 
 def resume_base(out: Path | None, preset: str | None, kind: str) -> Path:
@@ -110,9 +74,9 @@ def terminate_as_interrupt() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def interruptible(command: str, run_dir: Path, bar: RunBar) -> Iterator[None]:
-    """Ctrl-C or SIGTERM: stop the bar, say how to continue, exit 130; the bar stops in
-    any case."""
+def interruptible(command: str, run_dir: Path, bar: RunProgress) -> Iterator[None]:
+    """Ctrl-C or SIGTERM: stop the progress display, say how to continue, exit 130; the
+    display stops in any case."""
     try:
         with terminate_as_interrupt():
             yield

@@ -7,17 +7,10 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from xirl_cli.errors import user_errors
 from xirl_cli.options import field_option, given
+from xirl_cli.progress import RunProgress
 from xirl_core.config import CollectConfig
 from xirl_core.data import CollectSummary, DemoEvent, collect_dataset
 
@@ -26,43 +19,27 @@ EXIT_INTERRUPTED = 130  # the shell's convention for a run ended by SIGINT (128 
 
 
 class CollectProgress:
-    """One rich progress bar per embodiment: demos settled and the share of kept attempts.
-
-    The display starts at the first event, so a run refused up front prints only its error.
-    """
+    """Progress per embodiment: demos settled and the share of kept attempts."""
 
     def __init__(self, config: CollectConfig, console: Console) -> None:
-        self.progress = Progress(
-            TextColumn("{task.description:<12}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[rate]}"),
-            TimeElapsedColumn(),
-            TimeRemainingColumn(),
-            console=console,
-        )
-        self.tasks = {
-            emb: self.progress.add_task(emb, total=config.num_demos, rate="")
-            for emb in config.embodiments
-        }
+        self.progress = RunProgress(console, ("kept",))
+        width = max(map(len, config.embodiments))
+        self.labels = {emb: f"collect {emb:<{width}}" for emb in config.embodiments}
+        for label in self.labels.values():
+            self.progress.add(label, config.num_demos, unit="demos")
         self.kept = dict.fromkeys(config.embodiments, 0)
         self.attempts = dict.fromkeys(config.embodiments, 0)
-        self.started = False
 
     def __call__(self, event: DemoEvent) -> None:
-        if not self.started:
-            self.progress.start()
-            self.started = True
         emb = event.embodiment
         self.kept[emb] += event.status == "kept"
         self.attempts[emb] += event.attempts
         share = self.kept[emb] / max(self.attempts[emb], 1)
-        rate = f"kept {self.kept[emb]}/{self.attempts[emb]} attempts ({share:.0%})"
-        self.progress.update(self.tasks[emb], advance=1, rate=rate)
+        kept = f"kept {self.kept[emb]}/{self.attempts[emb]} attempts ({share:.0%})"
+        self.progress.update(self.labels[emb], advance=1, kept=kept)
 
     def stop(self) -> None:
-        if self.started:
-            self.progress.stop()
+        self.progress.stop()
 
 
 def print_summary(summary: CollectSummary, config: CollectConfig) -> None:

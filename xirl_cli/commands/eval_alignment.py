@@ -11,6 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from xirl_cli.errors import fail, user_errors
+from xirl_cli.progress import RunProgress
 from xirl_core.config.fields import parse_categories
 
 
@@ -55,7 +56,9 @@ def eval_alignment(
         from xirl_core.devices import resolve_device
         from xirl_core.evaluation.encoder_report import evaluate_encoder, write_report
 
-        with console.status("evaluating") as status:
+        progress = RunProgress(console, ("stage",))
+        progress.add("eval-alignment", None)
+        try:
             report = evaluate_encoder(
                 run_dir,
                 data,
@@ -64,8 +67,10 @@ def eval_alignment(
                 max_videos=max_videos,
                 rollouts=rollouts,
                 device=resolve_device(device),
-                on_progress=lambda text: status.update(text),
+                on_progress=lambda text: progress.update("eval-alignment", stage=text),
             )
+        finally:
+            progress.stop()
         if json_path is not None:
             write_report(report, json_path)
     # A table of ten columns needs more than the 80 a pipe is given by default.

@@ -15,11 +15,11 @@ import typer
 from rich.console import Console
 
 from xirl_cli.errors import user_errors
+from xirl_cli.progress import RunProgress
 from xirl_cli.runs import (
     ConfigFileOption,
     DeviceOption,
     ResumeOption,
-    RunBar,
     SetOption,
     interruptible,
     refuse_existing,
@@ -38,20 +38,20 @@ def default_out(config: PretrainConfig) -> Path:
 
 
 class PretrainProgress:
-    """The bar over iterations: loss, iterations/s, and the latest validation."""
+    """Progress over iterations: loss, the latest validation, iterations/s."""
 
     def __init__(self, config: PretrainConfig, console: Console) -> None:
         self.holdout = config.data.holdout
-        self.bar = RunBar("pretrain", config.train.max_iters, ("loss", "speed", "valid"), console)
+        self.bar = RunProgress(console, ("loss", "valid"))
+        self.bar.add("pretrain", config.train.max_iters, unit="it")
 
     def __call__(self, record: dict[str, Any]) -> None:
         fields: dict[str, str] = {}
         if "train/loss" in record:
             fields["loss"] = f"loss {record['train/loss']:.4f}"
-            fields["speed"] = f"{1.0 / max(record['train/s_per_iter'], 1e-9):.2f} it/s"
         if any(k.startswith("valid/") for k in record):
             fields["valid"] = self.describe_valid(record)
-        self.bar.update(record["iter"], **fields)
+        self.bar.update("pretrain", record["iter"], **fields)
 
     def describe_valid(self, record: dict[str, Any]) -> str:
         parts = []
@@ -160,7 +160,7 @@ def pretrain(
             typer.echo(f"run: {run_dir}  (preset {config.preset or 'none'})", err=True)
 
         def note(text: str) -> None:
-            console.print(text, markup=False, highlight=False, soft_wrap=True)
+            progress.bar.print(text)
 
         with interruptible("pretrain", run_dir, progress.bar):
             run_pretrain(config, run_dir, on_log=progress, on_note=note, on_start=started)

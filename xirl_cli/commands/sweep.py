@@ -15,10 +15,10 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from xirl_cli.errors import user_errors
+from xirl_cli.progress import RunProgress
 from xirl_cli.runs import EXIT_INTERRUPTED, terminate_as_interrupt
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.sweep.grid import STAGE_NAMES, load_grid
@@ -36,22 +36,11 @@ class SweepProgress:
     finishes, fails or is skipped. Starts at the first event."""
 
     def __init__(self, total: int, console: Console) -> None:
-        self.progress = Progress(
-            TextColumn("sweep"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[running]}"),
-            TimeElapsedColumn(),
-            console=console,
-        )
-        self.task = self.progress.add_task("sweep", total=total, running="")
+        self.progress = RunProgress(console, ("running",))
+        self.progress.add("sweep", total)  # no rate: cells take minutes to hours
         self.running = 0
-        self.started = False
 
     def __call__(self, event) -> None:
-        if not self.started:
-            self.progress.start()
-            self.started = True
         cell = event.cell
         now = datetime.now().strftime("%H:%M:%S")
         head = f"{now} {event.kind:<8} {cell.stage:<15} {cell.label}"
@@ -66,13 +55,12 @@ class SweepProgress:
             line = f"{head}  {event.error}  (log: {event.log})"
         else:
             line = f"{head}  ({event.error})"
-        self.progress.console.print(line, markup=False, highlight=False)
+        self.progress.print(line)
         advance = 0 if event.kind == "start" else 1
-        self.progress.update(self.task, advance=advance, running=f"running {self.running}")
+        self.progress.update("sweep", advance=advance, running=f"running {self.running}")
 
     def stop(self) -> None:
-        if self.started:
-            self.progress.stop()
+        self.progress.stop()
 
 
 def sweep(

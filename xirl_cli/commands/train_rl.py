@@ -16,11 +16,11 @@ import typer
 from rich.console import Console
 
 from xirl_cli.errors import fail, user_errors
+from xirl_cli.progress import RunProgress
 from xirl_cli.runs import (
     ConfigFileOption,
     DeviceOption,
     ResumeOption,
-    RunBar,
     SetOption,
     interruptible,
     refuse_existing,
@@ -40,23 +40,17 @@ def default_out(reward: str, embodiment: str, seed: int) -> Path:
 
 
 class RLProgress:
-    """The bar over env steps: steps/s and the latest evaluation success."""
+    """Progress over env steps: the latest evaluation success, steps/s."""
 
     def __init__(self, total: int, console: Console) -> None:
-        self.bar = RunBar("train-rl", total, ("speed", "success"), console)
-        self.last: tuple[int, float] | None = None
+        self.bar = RunProgress(console, ("success",))
+        self.bar.add("train-rl", total, unit="steps")
 
     def __call__(self, record: dict[str, Any]) -> None:
         fields: dict[str, str] = {}
-        step, wall = record["step"], record.get("wall_time")
-        if wall is not None and (self.last is None or step > self.last[0]):
-            if self.last is not None and wall > self.last[1]:
-                speed = (step - self.last[0]) / (wall - self.last[1])
-                fields["speed"] = f"{speed:.1f} steps/s"
-            self.last = (step, wall)
         if "eval/success" in record:
             fields["success"] = f"success {record['eval/success']:.2f}"
-        self.bar.update(step, **fields)
+        self.bar.update("train-rl", record["step"], **fields)
 
 
 def train_rl(
