@@ -16,9 +16,11 @@ from xirl_cli.commands import (
     train_rl,
     visualize,
 )
+from xirl_cli.options import XirlCommand, XirlGroup
 from xirl_core import __version__
 
 app = typer.Typer(
+    cls=XirlGroup,
     name="xirl",
     help="Learn rewards from videos of other embodiments (XIRL), on X-MAGICAL.",
     no_args_is_help=True,
@@ -42,13 +44,13 @@ def main(
     """Learn rewards from videos of other embodiments (XIRL), on X-MAGICAL."""
 
 
-app.command("collect")(collect.collect)
-app.command("pretrain")(pretrain.pretrain)
-app.command("embed-goal")(embed_goal.embed_goal)
-app.command("eval-alignment")(eval_alignment.eval_alignment)
-app.command("train-rl")(train_rl.train_rl)
-app.command("sweep")(sweep.sweep)
-app.command("report")(report.report)
+app.command("collect", cls=XirlCommand)(collect.collect)
+app.command("pretrain", cls=XirlCommand)(pretrain.pretrain)
+app.command("embed-goal", cls=XirlCommand)(embed_goal.embed_goal)
+app.command("eval-alignment", cls=XirlCommand)(eval_alignment.eval_alignment)
+app.command("train-rl", cls=XirlCommand)(train_rl.train_rl)
+app.command("sweep", cls=XirlCommand)(sweep.sweep)
+app.command("report", cls=XirlCommand)(report.report)
 app.add_typer(visualize.app, name="visualize")
 
 

@@ -1,16 +1,26 @@
-"""Typer options whose help text comes from a config field, so the two never drift apart.
+"""Options and commands whose ``--help`` reads in one style.
 
-Options are declared ``Annotated[T | None, field_option(...)] = None`` and only the
-flags a user gave reach the config, so the defaults live in one place: the model.
+Options of a config field are declared ``Annotated[T | None, field_option(...)] = None``
+and only the flags a user gave reach the config, so the defaults live in one place:
+the model. Every command and group is built with ``XirlCommand`` / ``XirlGroup``, which
+restyle what typer would otherwise show in two ways: a default is stated once, as
+``(default: X)`` at the end of the help (typer would add its own ``[default: X]``, and
+a field's help already says it), and an on/off flag shows no ``<bool>`` value it does
+not take.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from enum import Enum
+from pathlib import PurePath
+from typing import Annotated, Any
 
 import typer
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
+from typer.core import TyperCommand, TyperGroup
+
+DEFAULT_MARK = "(default: "
 
 
 def field_option(model: type[BaseModel], name: str, *flags: str, **kwargs: Any) -> Any:
@@ -22,8 +32,7 @@ def field_option(model: type[BaseModel], name: str, *flags: str, **kwargs: Any) 
         default = info.default_factory()  # type: ignore[call-arg]
     help_text = info.description or ""
     if default is not PydanticUndefined and default is not None:
-        shown = ",".join(map(str, default)) if isinstance(default, list) else default
-        help_text += f" (default: {shown})"
+        help_text = with_default(help_text, plain_default(default, ","))
     names = flags or (f"--{name.replace('_', '-')}",)
     return typer.Option(*names, help=help_text, **kwargs)
 
@@ -31,3 +40,74 @@ def field_option(model: type[BaseModel], name: str, *flags: str, **kwargs: Any) 
 def given(**values: Any) -> dict[str, Any]:
     """The options the user actually passed (those not left at None)."""
     return {k: v for k, v in values.items() if v is not None}
+
+
+def plain_default(value: Any, separator: str = ", ") -> str:
+    """A default as a user types it: a path's POSIX form, a list joined by
+    ``separator``; "" for None or click's no-default sentinel (nothing to show)."""
+    if isinstance(value, Enum):
+        value = value.value
+    if isinstance(value, PurePath):
+        return value.as_posix()
+    if isinstance(value, list | tuple):
+        return separator.join(plain_default(v, separator) for v in value)
+    if isinstance(value, str | int | float):
+        return str(value)
+    return ""
+
+
+def restyle(param: Any) -> None:
+    """One way to show an option (a typer or click parameter): its default at the end of
+    its help, once; a flag without a value type."""
+    if param.param_type_name != "option":
+        return
+    param.show_default = False
+    if getattr(param, "is_flag", False):
+        param.metavar = ""  # typer's <bool>: a flag takes no value
+        return
+    shown = "" if callable(param.default) else plain_default(param.default)
+    if shown and DEFAULT_MARK not in (param.help or ""):
+        param.help = with_default(param.help or "", shown)
+
+
+def with_default(help_text: str, shown: str) -> str:
+    """``help_text`` with ``(default: shown)`` at its end, before its full stop:
+    "Videos per embodiment (default: 20)."."""
+    text = help_text.rstrip()
+    stop = "." if text.endswith(".") else ""
+    return f"{text.removesuffix('.')} {DEFAULT_MARK}{shown}){stop}".lstrip()
+
+
+class _Restyled:
+    """``restyle`` every option of a typer command or group, ``--help`` included (click
+    makes that one on demand)."""
+
+    params: list[Any]
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            restyle(param)
+
+    def get_help_option(self, ctx: Any) -> Any:
+        option = super().get_help_option(ctx)  # type: ignore[misc]
+        if option is not None:
+            restyle(option)
+        return option
+
+
+class XirlCommand(_Restyled, TyperCommand):
+    """A typer command in the one style of ``xirl --help``."""
+
+
+class XirlGroup(_Restyled, TyperGroup):
+    """A typer group (``xirl``, ``xirl visualize``) in the same style."""
+
+
+# One --device, described and defaulted alike, for every command that runs a network.
+DEVICE_HELP = with_default(
+    "Torch device: auto (cuda when torch sees a GPU, else cpu), cpu or cuda.", "auto"
+)
+DeviceOption = Annotated[str, typer.Option("--device", help=DEVICE_HELP)]
+# pretrain and train-rl: None leaves the device to the config's layers (auto by default).
+LayeredDeviceOption = Annotated[str | None, typer.Option("--device", help=DEVICE_HELP)]

@@ -21,12 +21,13 @@ import re
 import sys
 from collections.abc import Iterator, Sequence
 from enum import Enum
-from pathlib import Path, PurePath
+from pathlib import Path
 from typing import Any
 
 import typer
 import typer.main
 
+from xirl_cli.options import DEFAULT_MARK, plain_default
 from xirl_core.io import atomic_write_bytes
 
 DEFAULT_PAGE = "docs/cli.md"
@@ -197,9 +198,12 @@ def _type(param: Any, ctx: Any) -> str:
 
 def _default(param: Any, ctx: Any) -> str:
     """The default as text: "required", nothing for None, on/off for flags, a path's
-    POSIX form, lists comma-separated."""
+    POSIX form, lists comma-separated; nothing where the help states it (the help of
+    xirl's own options does, ``xirl_cli.options``), so a page says it once."""
     if param.required:
         return "required"
+    if DEFAULT_MARK in (param.help or ""):
+        return ""
     value = param.get_default(ctx, call=False)
     if callable(value):
         return "(computed)"
@@ -207,21 +211,7 @@ def _default(param: Any, ctx: Any) -> str:
         if param.secondary_opts:
             return param.opts[0] if value else param.secondary_opts[0]
         return "on" if value else "off"
-    return _plain(value)
-
-
-def _plain(value: Any) -> str:
-    if isinstance(value, Enum):
-        value = value.value
-    if isinstance(value, PurePath):
-        return value.as_posix()
-    if isinstance(value, list | tuple):
-        return ", ".join(_plain(v) for v in value)
-    if isinstance(value, str | int | float):
-        return str(value)
-    # None, or the sentinel click (8.3 on) gives a parameter without a default, whose
-    # text is a memory address: no default to show.
-    return ""
+    return plain_default(value)
 
 
 def _cell(text: str) -> str:

@@ -87,7 +87,12 @@ def collect(
     workers: Annotated[int | None, field_option(C, "workers")] = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help=C.field_help("overwrite"))] = False,
 ) -> None:
-    """Collect demos of each embodiment into a dataset folder (resumable; see docs/dataset.md)."""
+    """Collect demos of each embodiment into a dataset folder (resumable; see docs/dataset.md).
+
+    Resumes by itself: the same command again keeps the complete demos and makes the
+    missing ones (there is no --resume); other settings on the same --out are refused
+    unless --overwrite.
+    """
     with user_errors():
         config = CollectConfig(
             **given(

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from xirl_cli.errors import user_errors
+from xirl_cli.options import DeviceOption
 
 
 def embed_goal(
@@ -19,11 +20,11 @@ def embed_goal(
     distance: Annotated[
         str | None,
         typer.Option(
-            help="l2 (the reference's, default) or squared (the paper's text); "
-            "distance-to-goal rewards only."
+            help="l2 (the reference's) or squared (the paper's text); distance-to-goal "
+            "rewards only (default: l2)."
         ),
     ] = None,
-    device: Annotated[str, typer.Option(help="auto, cpu or cuda.")] = "cpu",
+    device: DeviceOption = "auto",
 ) -> None:
     """Make a run's reward: writes reward.json (and goal.npy for a distance reward).
 

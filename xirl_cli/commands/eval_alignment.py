@@ -11,6 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from xirl_cli.errors import fail, user_errors
+from xirl_cli.options import DeviceOption
 from xirl_cli.progress import RunProgress
 from xirl_core.config.fields import parse_categories
 
@@ -32,7 +33,7 @@ def eval_alignment(
     json_path: Annotated[
         Path | None, typer.Option("--json", help="Also write the figures as JSON here.")
     ] = None,
-    device: Annotated[str, typer.Option(help="auto, cpu or cuda.")] = "cpu",
+    device: DeviceOption = "auto",
 ) -> None:
     """Does the embedding follow task progress? Kendall's tau and more, per embodiment.
 

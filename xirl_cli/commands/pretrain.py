@@ -15,10 +15,10 @@ import typer
 from rich.console import Console
 
 from xirl_cli.errors import user_errors
+from xirl_cli.options import LayeredDeviceOption
 from xirl_cli.progress import RunProgress
 from xirl_cli.runs import (
     ConfigFileOption,
-    DeviceOption,
     ResumeOption,
     SetOption,
     interruptible,
@@ -26,9 +26,22 @@ from xirl_cli.runs import (
     resume_base,
 )
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
-from xirl_core.config.pretrain import PretrainConfig, default_preset, pretrain_preset
+from xirl_core.config.pretrain import (
+    PRETRAIN_PRESETS,
+    PretrainConfig,
+    TrainConfig,
+    default_preset,
+    pretrain_preset,
+)
 from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.run_names import pretrain_run_name
+
+
+def preset_iterations() -> str:
+    """The default of --max-iters, each preset's (the algorithms' own are in the docs)."""
+    cpu = TrainConfig.model_fields["max_iters"].default
+    paper = PRETRAIN_PRESETS["paper"]["train"]["max_iters"]
+    return f"the preset's: cpu {cpu}, paper {paper}; some algorithms differ, docs/pretrain.md"
 
 
 def default_out(config: PretrainConfig) -> Path:
@@ -110,17 +123,22 @@ def pretrain(
     ] = None,
     holdout: Annotated[
         str | None,
-        typer.Option(help="Embodiment left out: train on all the others (cross-embodiment)."),
+        typer.Option(
+            help="Embodiment left out: train on all the others (cross-embodiment) (default: none)."
+        ),
     ] = None,
     embodiments: Annotated[
         str | None,
-        typer.Option(help="Train on these embodiments only, comma-separated (same-embodiment)."),
+        typer.Option(
+            help="Train on these embodiments only, comma-separated (same-embodiment) "
+            "(default: every one in the dataset but --holdout)."
+        ),
     ] = None,
     algo: Annotated[
         str | None,
         typer.Option(
             help="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
-            "imagenet or simclr (the paper's baselines; docs/pretrain.md)."
+            "imagenet or simclr (the paper's baselines; docs/pretrain.md) (default: tcc)."
         ),
     ] = None,
     out: Annotated[
@@ -138,11 +156,19 @@ def pretrain(
     ] = None,
     config_file: ConfigFileOption = None,
     sets: SetOption = None,
-    max_iters: Annotated[int | None, typer.Option(help="Training iterations in total.")] = None,
-    device: DeviceOption = None,
+    max_iters: Annotated[
+        int | None,
+        typer.Option(help=f"Training iterations in total (default: {preset_iterations()})."),
+    ] = None,
+    device: LayeredDeviceOption = None,
     resume: ResumeOption = False,
 ) -> None:
-    """Pretrain an encoder on demo videos (TCC or a baseline), resumably; writes a run folder."""
+    """Pretrain an encoder on demo videos (TCC or a baseline), resumably; writes a run folder.
+
+    Defaults marked "the preset's" come from --preset. A run folder that holds a run is
+    refused: --resume --out RUN continues it from its last checkpoint, with the
+    settings of its config.yaml (a rerun does not resume by itself).
+    """
     console = Console(stderr=True)
     with user_errors(as_settings=True):
         flags = shorthand_layer(data, holdout, embodiments, algo, max_iters, device)

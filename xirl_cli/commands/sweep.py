@@ -80,7 +80,7 @@ def sweep(
     jobs: Annotated[
         int | None,
         typer.Option(
-            help="local: slots, a cell taking its stage's resources.cpus (default 1); "
+            help="local: slots, a cell taking its stage's resources.cpus (default: 1); "
             "ray: cells at once (default: as resources allow)."
         ),
     ] = None,
@@ -98,7 +98,11 @@ def sweep(
         ),
     ] = None,
 ) -> None:
-    """Run a grid of experiments: every cell once, dependencies first, resumably."""
+    """Run a grid of experiments: every cell once, dependencies first, resumably.
+
+    Resumes by itself: the same command again skips the cells that are done and
+    continues the interrupted ones (there is no --resume).
+    """
     with user_errors(as_settings=True):
         grid = load_grid(grid_file)
         from xirl_core.sweep.plan import build_plan

@@ -16,10 +16,10 @@ import typer
 from rich.console import Console
 
 from xirl_cli.errors import fail, user_errors
+from xirl_cli.options import LayeredDeviceOption
 from xirl_cli.progress import RunProgress
 from xirl_cli.runs import (
     ConfigFileOption,
-    DeviceOption,
     ResumeOption,
     SetOption,
     interruptible,
@@ -28,10 +28,32 @@ from xirl_cli.runs import (
 )
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
-from xirl_core.config.rl import RLConfig, rl_preset_layer
+from xirl_core.config.rl import (
+    CPU_OVERRIDES,
+    PAPER_OVERRIDES,
+    PAPER_STEPS,
+    RLConfig,
+    rl_preset_layer,
+)
 from xirl_core.folder_kinds import RL_RUN
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.run_names import rl_run_name
+
+
+def field_default(name: str) -> str:
+    """An RLConfig field's default, as its option's help shows it."""
+    return str(RLConfig.model_fields[name].default)
+
+
+def preset_steps() -> str:
+    """The default of --steps: the paper's budget of each embodiment, in both presets."""
+    steps = ", ".join(f"{emb} {n}" for emb, n in PAPER_STEPS.items())
+    return f"the preset's, by embodiment: {steps}"
+
+
+def preset_episodes() -> str:
+    paper = PAPER_OVERRIDES["eval_episodes"]
+    return f"the preset's: cpu {CPU_OVERRIDES['eval_episodes']}, paper {paper}"
 
 
 def default_out(reward: str, embodiment: str, seed: int) -> Path:
@@ -56,13 +78,16 @@ class RLProgress:
 def train_rl(
     embodiment: Annotated[
         str | None,
-        typer.Option(help="Embodiment that learns: gripper, shortstick, mediumstick, longstick."),
+        typer.Option(
+            help="Embodiment that learns: gripper, shortstick, mediumstick, longstick "
+            "(required unless --resume)."
+        ),
     ] = None,
     reward: Annotated[
         str | None,
         typer.Option(
             help="env (sparse), debris_height (hand-made), or an algorithm (tcc) "
-            "whose pretraining run gives the learned reward."
+            "whose pretraining run gives the learned reward (default: env)."
         ),
     ] = None,
     pretrained: Annotated[
@@ -73,9 +98,18 @@ def train_rl(
         ),
     ] = None,
     env_reward_weight: Annotated[
-        float | None, typer.Option(help="Add this times the sparse env reward to a learned one.")
+        float | None,
+        typer.Option(
+            help="Add this times the sparse env reward to a learned one (default: 0, the "
+            "learned reward alone)."
+        ),
     ] = None,
-    seed: Annotated[int | None, typer.Option(help="Seed of envs, networks and sampling.")] = None,
+    seed: Annotated[
+        int | None,
+        typer.Option(
+            help=f"Seed of envs, networks and sampling (default: {field_default('seed')})."
+        ),
+    ] = None,
     out: Annotated[
         Path | None,
         typer.Option("--out", "-o", help="Run folder (default: runs/rl/{reward}-{emb}-s{seed})."),
@@ -88,13 +122,28 @@ def train_rl(
     ] = None,
     config_file: ConfigFileOption = None,
     sets: SetOption = None,
-    steps: Annotated[int | None, typer.Option(help="Env transitions in all.")] = None,
-    eval_every: Annotated[int | None, typer.Option(help="Evaluate every N transitions.")] = None,
-    eval_episodes: Annotated[int | None, typer.Option(help="Episodes per evaluation.")] = None,
-    device: DeviceOption = None,
+    steps: Annotated[
+        int | None, typer.Option(help=f"Env transitions in all (default: {preset_steps()}).")
+    ] = None,
+    eval_every: Annotated[
+        int | None,
+        typer.Option(
+            help=f"Evaluate every N transitions (default: {field_default('eval_every')})."
+        ),
+    ] = None,
+    eval_episodes: Annotated[
+        int | None,
+        typer.Option(help=f"Episodes per evaluation (default: {preset_episodes()})."),
+    ] = None,
+    device: LayeredDeviceOption = None,
     resume: ResumeOption = False,
 ) -> None:
-    """Train a SAC policy on X-MAGICAL with the env's or a learned reward, resumably."""
+    """Train a SAC policy on X-MAGICAL with the env's or a learned reward, resumably.
+
+    Defaults marked "the preset's" come from --preset. A run folder that holds a run is
+    refused: --resume --out RUN continues it from its last checkpoint, with the
+    settings of its config.yaml (a rerun does not resume by itself).
+    """
     console = Console(stderr=True)
     with user_errors(as_settings=True):
         config = resolve_config(

@@ -12,18 +12,20 @@ from typing import Annotated
 import typer
 
 from xirl_cli.errors import user_errors
-from xirl_cli.options import field_option, given
+from xirl_cli.options import DeviceOption, XirlCommand, XirlGroup, field_option, given
 from xirl_core.config import VisualizeDatasetConfig
 from xirl_core.viz.dataset_plots import plot_dataset_heatmaps
 
 V = VisualizeDatasetConfig
 
 app = typer.Typer(
-    help="Draw figures of datasets, pretraining runs and RL runs.", no_args_is_help=True
+    cls=XirlGroup,
+    help="Draw figures of datasets, pretraining runs and RL runs.",
+    no_args_is_help=True,
 )
 
 
-@app.command("dataset")
+@app.command("dataset", cls=XirlCommand)
 def dataset(
     dataset_dir: Annotated[Path, typer.Argument(metavar="DIR", help=V.field_help("dataset"))],
     out: Annotated[Path, typer.Option("-o", "--out", help=V.field_help("out"))],
@@ -42,10 +44,7 @@ def dataset(
     typer.echo(f"wrote {path}")
 
 
-DEVICE_HELP = "cpu, cuda, cuda:N or auto (cuda when torch sees a GPU)."
-
-
-@app.command("reward")
+@app.command("reward", cls=XirlCommand)
 def reward(
     videos: Annotated[
         list[Path],
@@ -67,7 +66,7 @@ def reward(
             "--overlay", help="Also write the video (one VIDEO only) with its reward curve (.mp4)."
         ),
     ] = None,
-    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    device: DeviceOption = "auto",
 ) -> None:
     """The learned reward of videos over time, one line each (XIRL paper, Fig. 6).
 
@@ -83,7 +82,7 @@ def reward(
         typer.echo(f"wrote {path}")
 
 
-@app.command("alignment")
+@app.command("alignment", cls=XirlCommand)
 def alignment(
     run: Annotated[Path, typer.Argument(metavar="RUN", help="Pretraining run folder.")],
     query: Annotated[
@@ -93,7 +92,7 @@ def alignment(
         Path, typer.Option("--reference", help="Video (file or frame folder) to match them in.")
     ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Video file to write (.mp4).")],
-    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    device: DeviceOption = "auto",
 ) -> None:
     """A video of each query frame beside its nearest reference frame in embedding space.
 
@@ -106,7 +105,7 @@ def alignment(
     typer.echo(f"wrote {path}")
 
 
-@app.command("embeddings")
+@app.command("embeddings", cls=XirlCommand)
 def embeddings(
     run: Annotated[Path, typer.Argument(metavar="RUN", help="Pretraining run folder.")],
     data: Annotated[Path, typer.Option("--data", help="Dataset folder (holds train/, valid/).")],
@@ -122,7 +121,7 @@ def embeddings(
         str | None,
         typer.Option(help="Only these embodiments, comma-separated (default: all in the split)."),
     ] = None,
-    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    device: DeviceOption = "auto",
 ) -> None:
     """Embeddings of a few videos per embodiment in 2-D (PCA or t-SNE).
 
@@ -145,7 +144,7 @@ def embeddings(
     typer.echo(f"wrote {path}")
 
 
-@app.command("curves")
+@app.command("curves", cls=XirlCommand)
 def curves(
     runs: Annotated[
         list[Path], typer.Argument(metavar="RUN", help="RL run folders (xirl train-rl).")

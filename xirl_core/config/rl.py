@@ -246,6 +246,8 @@ PAPER_STEPS: dict[str, int] = {
 # doubles the env steps per second and still learns; 2000 random steps fill the buffer
 # enough; 20 evaluation episodes keep the curves' noise below the seeds'.
 CPU_OVERRIDES: dict[str, Any] = {"updates_per_step": 0.5, "seed_steps": 2000, "eval_episodes": 20}
+# The paper preset's: the spec's 50 evaluation episodes.
+PAPER_OVERRIDES: dict[str, Any] = {"eval_episodes": 50}
 
 
 def rl_preset_layer(name: str, embodiment: str) -> dict[str, Any]:
@@ -260,10 +262,7 @@ def rl_preset_layer(name: str, embodiment: str) -> dict[str, Any]:
         raise XirlError(str(exc)) from None
     layer: dict[str, Any] = {"embodiment": emb, "preset": name, "sac": SAC_PRESETS[name].to_dict()}
     layer["steps"] = PAPER_STEPS[emb]
-    if name == "paper":
-        layer["eval_episodes"] = 50
-    else:
-        layer.update(CPU_OVERRIDES)
+    layer.update(PAPER_OVERRIDES if name == "paper" else CPU_OVERRIDES)
     return layer
 
 

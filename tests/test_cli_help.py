@@ -1,0 +1,78 @@
+"""``--help`` in one style across commands: each default stated once, as "(default: X)",
+the preset's defaults shown and said to be the preset's, no value type on a flag, one
+--device, and each command saying how it resumes."""
+
+from __future__ import annotations
+
+import pytest
+import typer.main
+from typer.testing import CliRunner
+
+from xirl_cli import reference
+from xirl_cli.commands.pretrain import preset_iterations
+from xirl_cli.commands.train_rl import preset_episodes, preset_steps
+from xirl_cli.main import app
+from xirl_cli.options import DEFAULT_MARK, DEVICE_HELP
+from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
+from xirl_core.config.rl import PAPER_STEPS, RLConfig, rl_preset_layer
+
+PATHS = [p.split()[1:] for p in reference.command_paths(app) if p != "xirl"]
+
+
+def options_of(path: list[str]) -> dict[str, object]:
+    """The options of command ``path`` (["visualize", "reward"]), as typer builds them."""
+    command = typer.main.get_command(app)
+    ctx = reference.root_context(command, "xirl")
+    for name in path:
+        command = command.get_command(ctx, name)
+        ctx = type(ctx)(command, info_name=name, parent=ctx)
+    return {p.opts[0]: p for p in command.params if p.param_type_name == "option"}
+
+
+@pytest.mark.parametrize("path", PATHS, ids=" ".join)
+def test_help_states_each_default_once_and_no_flag_type(path):
+    shown = CliRunner().invoke(app, [*path, "--help"])
+    assert shown.exit_code == 0, shown.output
+    for other_style in ("[default:", "<bool>", "<list[str]>"):
+        assert other_style not in shown.output, (path, other_style)
+    for name, option in options_of(path).items():
+        if option.is_flag or option.default is None or callable(option.default):
+            continue
+        assert (option.help or "").count(DEFAULT_MARK) == 1, (path, name, option.help)
+
+
+def test_one_device_option_everywhere():
+    helps = {
+        " ".join(path): options_of(path)["--device"].help
+        for path in PATHS
+        if "--device" in options_of(path)
+    }
+    assert len(helps) >= 6, helps  # pretrain, train-rl, embed-goal, eval-alignment, 3 figures
+    assert set(helps.values()) == {DEVICE_HELP} and "(default: auto)" in DEVICE_HELP
+    defaults = {options_of(p.split())["--device"].default for p in helps}
+    assert defaults <= {"auto", None}  # None: pretrain and train-rl leave it to the config
+
+
+def test_the_presets_defaults_are_shown_as_the_presets_give_them():
+    for name in ("cpu", "paper"):
+        iters = PretrainConfig.model_validate(pretrain_preset(name, "tcc")).train.max_iters
+        assert f"{name} {iters}" in preset_iterations()
+        rl = {emb: RLConfig.model_validate(rl_preset_layer(name, emb)) for emb in PAPER_STEPS}
+        assert all(f"{emb} {c.steps}" in preset_steps() for emb, c in rl.items())
+        assert f"{name} {rl['gripper'].eval_episodes}" in preset_episodes()
+    for path, flag in ((["pretrain"], "--max-iters"), (["train-rl"], "--steps")):
+        assert "(default: the preset's" in options_of(path)[flag].help
+
+
+@pytest.mark.parametrize(
+    ("command", "says"),
+    [
+        ("pretrain", "--resume --out RUN continues it"),
+        ("train-rl", "--resume --out RUN continues it"),
+        ("collect", "Resumes by itself"),
+        ("sweep", "Resumes by itself"),
+    ],
+)
+def test_each_command_says_how_it_resumes(command, says):
+    shown = CliRunner().invoke(app, [command, "--help"], terminal_width=200)
+    assert says in " ".join(shown.output.split())
