@@ -231,6 +231,8 @@ def bad_inputs(runs, tmp_path_factory):
     (base / "bad-frame").mkdir()
     (base / "bad-frame" / "0.png").write_bytes(b"not a png")
     (base / "not-a-run").mkdir()
+    (base / "a-file").write_text("not a folder")
+    (base / "folder.png").mkdir()
     return base
 
 
@@ -279,6 +281,14 @@ ERROR_CASES = {
         "alignment {run} --query {bad}/nope --reference {video} -o {out}/a.mp4",
         "not found",
     ),
+    "alignment-out-under-a-file": (
+        "alignment {run} --query {video} --reference {video} -o {bad}/a-file/sub/a.mp4",
+        "a-file is a file, not a folder",
+    ),
+    "reward-out-is-a-folder": (
+        "reward {video} --run {run} -o {bad}/folder.png",
+        "folder.png: it is a folder",
+    ),
     "alignment-corrupt-reference": (
         "alignment {run} --query {video} --reference {bad}/corrupt.mp4 -o {out}/a.mp4",
         "cannot open video",
@@ -300,6 +310,30 @@ ERROR_CASES = {
         "embodiment 'arm' not found",
     ),
 }
+
+
+def test_an_unwritable_folder_is_named_before_any_work(runs, tmp_path, monkeypatch):
+    import tempfile
+
+    def refused(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", refused)  # as a read-only folder does
+    video = runs.data / "train" / "gripper" / "0"
+    out = tmp_path / "x.mp4"
+    result = invoke("alignment", runs.run, "--query", video, "--reference", video, "-o", out)
+    assert result.exit_code == 1, result.output
+    assert result.stderr == (
+        f"error: cannot write video {out}: the folder {tmp_path} is not writable "
+        "(Permission denied)\n"
+    )
+
+
+def test_an_empty_video_gets_our_line_only_not_ffmpegs(bad_inputs, capfd):
+    """FFmpeg writes to file descriptor 2 itself, past Python's sys.stderr."""
+    with pytest.raises(DatasetError, match="cannot open video"):
+        codec.read_video(bad_inputs / "empty.mp4")
+    assert "moov atom" not in capfd.readouterr().err
 
 
 @pytest.mark.parametrize("case", sorted(ERROR_CASES))

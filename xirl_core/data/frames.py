@@ -6,6 +6,7 @@ else, so the channel order cannot be swapped twice or forgotten.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -19,6 +20,10 @@ VIDEO_EXTENSIONS: tuple[str, ...] = (".mp4", ".avi", ".webm")
 MP4_FOURCC = "mp4v"
 # The env's control rate (xmagical.physics.CONTROL_HZ: 8 steps per simulated second).
 VIDEO_FPS = 8
+
+# FFmpeg's own log (AV_LOG_QUIET, read when OpenCV first opens a video): a damaged or
+# empty file would print "moov atom not found" before the one error line that says so.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 
 
 def frame_sort_key(path: Path) -> tuple[int, int, str]:

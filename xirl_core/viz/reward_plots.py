@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -236,20 +237,47 @@ def parse_device(name: str) -> torch.device:
 
 
 def check_figure_path(path: Path) -> None:
-    """``path``'s extension is a format matplotlib writes (png, pdf, svg...)."""
+    """``path``'s extension is a format matplotlib writes (png, pdf, svg...), and its
+    folder can be written (``check_writable``)."""
     formats = FigureCanvasAgg.get_supported_filetypes()
     if path.suffix.lstrip(".").lower() not in formats:
         raise XirlError(
             f"cannot write figure {path}: unknown image extension {path.suffix or '(none)'!r}; "
             f"use one of {', '.join('.' + f for f in sorted(formats))}"
         )
+    check_writable(path, "figure")
 
 
 def check_video_path(path: Path) -> None:
+    """``path`` is an .mp4 name in a folder that can be written (``check_writable``)."""
     if path.suffix.lower() not in VIDEO_OUT_EXTENSIONS:
         raise XirlError(
             f"cannot write video {path}: use a {' or '.join(VIDEO_OUT_EXTENSIONS)} file name"
         )
+    check_writable(path, "video")
+
+
+def check_writable(path: Path, what: str) -> None:
+    """Refuse, before any work, an output whose folder cannot take it: the cause named
+    (a file where the folder should be, no permission, a read-only disk), where the
+    writer would fail only at the end and say less (OpenCV: "cannot open a video
+    writer"). A missing folder is asked of its nearest existing parent, as ``staged``
+    makes it."""
+    if path.is_dir():
+        raise XirlError(f"cannot write {what} {path}: it is a folder")
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise XirlError(f"cannot write {what} {path}: {folder} is a file, not a folder")
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise XirlError(
+            f"cannot write {what} {path}: the folder {folder} is not writable ({reason})"
+        ) from exc
 
 
 @contextlib.contextmanager
