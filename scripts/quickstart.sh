@@ -3,9 +3,9 @@
 # defaults, small enough for a 2-core CPU: a demonstration dataset of all four
 # embodiments and its heat-map figure, then a short TCC pretraining that holds out
 # mediumstick (the cpu preset, cut to 600 iterations), its goal embedding, its
-# alignment figures and the reward of one held-out demo, and a short SAC run of the
-# held-out body on that reward with its learning curve. Re-running resumes and skips
-# finished work.
+# alignment scores (alignment.json, a table: no figure) and the reward plot of one
+# held-out demo, and a short SAC run of the held-out body on that reward with its
+# learning curve. Re-running resumes and skips finished work.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
