@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from rich.console import Console
 from rich.progress import (
@@ -50,7 +50,7 @@ class _Task:
     printed_at: float | None = None  # the clock at the last line printed
     printed_completed: int = 0
     speed: float | None = None  # units/s over the interval before the last line
-    dirty: bool = field(default=False)  # updated since the last line
+    dirty: bool = False  # updated since the last line
 
 
 class _CountColumn(MofNCompleteColumn):
