@@ -12,18 +12,20 @@ from typing import Annotated
 import typer
 
 from xirl_cli.errors import fail, user_errors
-from xirl_cli.options import field_option, given
+from xirl_cli.options import DeviceOption, XirlCommand, XirlGroup, field_option, given
 from xirl_core.config import VisualizeDatasetConfig
 from xirl_core.viz.dataset_plots import plot_dataset_heatmaps
 
 V = VisualizeDatasetConfig
 
 app = typer.Typer(
-    help="Draw figures of datasets, pretraining runs and RL runs.", no_args_is_help=True
+    cls=XirlGroup,
+    help="Draw figures of datasets, pretraining runs and RL runs.",
+    no_args_is_help=True,
 )
 
 
-@app.command("dataset")
+@app.command("dataset", cls=XirlCommand)
 def dataset(
     dataset_dir: Annotated[Path, typer.Argument(metavar="DIR", help=V.field_help("dataset"))],
     out: Annotated[Path, typer.Option("-o", "--out", help=V.field_help("out"))],
@@ -42,14 +44,13 @@ def dataset(
     typer.echo(f"wrote {path}")
 
 
-DEVICE_HELP = "cpu, cuda, cuda:N or auto (cuda when torch sees a GPU)."
 FPS_HELP = (
     "Frame rate of the video written (default: the source video's own; 8, the env's "
     "control rate, for a folder of frames)."
 )
 
 
-@app.command("reward")
+@app.command("reward", cls=XirlCommand)
 def reward(
     videos: Annotated[
         list[Path],
@@ -71,7 +72,7 @@ def reward(
             "--overlay", help="Also write the video (one VIDEO only) with its reward curve (.mp4)."
         ),
     ] = None,
-    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    device: DeviceOption = "auto",
     fps: Annotated[float | None, typer.Option(help=FPS_HELP)] = None,
 ) -> None:
     """The learned reward of videos over time, one line each (XIRL paper, Fig. 6).
@@ -88,7 +89,7 @@ def reward(
         typer.echo(f"wrote {path}")
 
 
-@app.command("alignment")
+@app.command("alignment", cls=XirlCommand)
 def alignment(
     run: Annotated[Path, typer.Argument(metavar="RUN", help="Pretraining run folder.")],
     query: Annotated[
@@ -98,7 +99,7 @@ def alignment(
         Path, typer.Option("--reference", help="Video (file or frame folder) to match them in.")
     ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Video file to write (.mp4).")],
-    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    device: DeviceOption = "auto",
     fps: Annotated[float | None, typer.Option(help=FPS_HELP)] = None,
 ) -> None:
     """A video of each query frame beside its nearest reference frame in embedding space.
@@ -113,7 +114,7 @@ def alignment(
     typer.echo(f"wrote {path}")
 
 
-@app.command("embeddings")
+@app.command("embeddings", cls=XirlCommand)
 def embeddings(
     run: Annotated[Path, typer.Argument(metavar="RUN", help="Pretraining run folder.")],
     data: Annotated[Path, typer.Option("--data", help="Dataset folder (holds train/, valid/).")],
@@ -129,7 +130,7 @@ def embeddings(
         str | None,
         typer.Option(help="Only these embodiments, comma-separated (default: all in the split)."),
     ] = None,
-    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    device: DeviceOption = "auto",
 ) -> None:
     """Embeddings of a few videos per embodiment in 2-D (PCA or t-SNE).
 
@@ -153,7 +154,7 @@ def embeddings(
     typer.echo(f"wrote {path}")
 
 
-@app.command("scenes")
+@app.command("scenes", cls=XirlCommand)
 def scenes(
     run: Annotated[
         Path, typer.Argument(metavar="RUN", help="Pretraining run with an embedded goal.")
@@ -165,7 +166,7 @@ def scenes(
         str | None,
         typer.Option(help="Only these embodiments, comma-separated (default: all four)."),
     ] = None,
-    device: Annotated[str, typer.Option(help=DEVICE_HELP)] = "cpu",
+    device: DeviceOption = "auto",
 ) -> None:
     """Hand-placed X-MAGICAL scenes with the reward each gets, a row per body.
 
@@ -188,7 +189,7 @@ def scenes(
     typer.echo(f"wrote {path}")
 
 
-@app.command("curves")
+@app.command("curves", cls=XirlCommand)
 def curves(
     runs: Annotated[
         list[Path], typer.Argument(metavar="RUN", help="RL run folders (xirl train-rl).")

@@ -7,6 +7,7 @@ else, so the channel order cannot be swapped twice or forgotten.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -21,6 +22,10 @@ MP4_FOURCC = "mp4v"
 # The env's control rate (xmagical.physics.CONTROL_HZ: 8 steps per simulated second):
 # the rate of the videos collect and train-rl write, and of a dataset's frame folders.
 VIDEO_FPS = 8
+
+# FFmpeg's own log (AV_LOG_QUIET, read when OpenCV first opens a video): a damaged or
+# empty file would print "moov atom not found" before the one error line that says so.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 
 
 def frame_sort_key(path: Path) -> tuple[int, int, str]:

@@ -228,6 +228,8 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
     """The reward of a pretraining run whose goal ``xirl embed-goal`` has embedded."""
     run = Path(run_dir)
     refuse_other_kind(run, PRETRAINING_RUN, RewardError)  # else "embed its goal first"
+    if not run.is_dir():  # else "has no reward.json", as if the run were there
+        raise RewardError(f"no pretraining run at {run} (made by `xirl pretrain`)")
     path = run / REWARD_FILE
     if not path.is_file():
         raise RewardError(
@@ -246,15 +248,17 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
             f"unknown reward kind {info.get('kind')!r} in {path}; known: "
             f"{', '.join(REWARD_KINDS)}; {redo}"
         )
-    actual = file_sha256(checkpoint) if checkpoint.is_file() else "(missing)"
-    if actual != expected:
+    # Loaded before the digest is compared: a checkpoint that does not load is corrupt,
+    # and that (not "another checkpoint than the goal's") is what to tell.
+    embedder = rf.load_embedder(run, device, checkpoint) if checkpoint.is_file() else None
+    actual = file_sha256(checkpoint) if embedder is not None else "(missing)"
+    if embedder is None or actual != expected:
         raise RewardError(
             f"the checkpoint {checkpoint} is not the one {run}'s goal was embedded with "
             f"(sha256 {actual[:12]} != {expected[:12]}); {redo}"
         )
     render = info.get("render_size")
     render_size = tuple(render) if isinstance(render, list) else render
-    embedder = rf.load_embedder(run, device, checkpoint)
     try:
         return kind.load(run, info, embedder, render_size)
     except (OSError, ValueError, KeyError, TypeError) as exc:
