@@ -1,11 +1,12 @@
 """The one function that turns raw uint8 RGB frames into encoder input.
 
 Every path that feeds frames to an encoder goes through here: the frame cache of
-pretraining (``resize_frames`` then ``frames_to_tensor``, the same two steps), the
-goal embedding, evaluation and the reward model (``preprocess_frames``). The reference
+pretraining (``resize_frames`` then ``frames_to_tensor``, the same two steps), the goal
+embedding, evaluation and the reward model (``preprocess_frames``). The reference
 implementation resized training frames with linear and reward frames with cubic
-interpolation, and embedded the goal from augmented frames (spec: FIX); sharing this
-code is what keeps the reward's frames looking like the encoder's training frames.
+interpolation, and embedded the goal from augmented frames (a defect we correct:
+docs/design/method.md, "One preprocessing path"); sharing this code is what keeps the
+reward's frames looking like the encoder's training frames.
 
 Choices, fixed here and nowhere else:
 
@@ -15,7 +16,7 @@ Choices, fixed here and nowhere else:
 - frames are resized to a square ``size x size`` (X-MAGICAL frames are square; a
   non-square frame is stretched, not cropped, so nothing of the arena is lost);
 - values are scaled to [0, 1] floats, with no ImageNet mean/std normalisation
-  (spec: Encoder, "no ImageNet normalisation").
+  (the reference's input, docs/design/method.md, "Encoder").
 """
 
 from __future__ import annotations

@@ -1,11 +1,11 @@
 """What an algorithm is to the shared trainer: a frame sampler, its settings and a loss.
 
 ``Algorithm.compute_loss`` (the fixed public method) embeds a batch's frames in one
-forward pass, with the encoder in training mode so BatchNorm normalises over all of
-them (spec: Encoder), reshapes to (B, T, D) and hands that to the one hook a subclass
-fills, ``_loss``. The trainer (``xirl_core.train.pretrain``) never knows which
-algorithm it runs; what an algorithm needs of it is declared here, as class attributes
-it reads:
+forward pass, with the encoder in training mode so BatchNorm normalises over all of them
+(as the reference, docs/design/method.md, "Encoder"), reshapes to (B, T, D) and hands
+that to the one hook a subclass fills, ``_loss``. The trainer
+(``xirl_core.train.pretrain``) never knows which algorithm it runs; what an algorithm
+needs of it is declared here, as class attributes it reads:
 
 | attribute | default | what the trainer does with it |
 |---|---|---|

@@ -1,4 +1,4 @@
-"""Goal classifier baseline: is this frame a goal frame? (spec: Baselines).
+"""Goal classifier baseline: is this frame a goal frame? (docs/design/baselines.md).
 
 The same backbone with a ``Linear(feature_dim, 1)`` head (``model.embedding_dim: 1``,
 required), trained with BCE on "goal"-sampled frames. Its reward is the goal

@@ -1,10 +1,11 @@
 """ImageNet baseline: the pretrained ResNet-18's 512-d pooled features, never trained.
 
-Spec: Baselines ("frozen pretrained backbone, 512-d"). The run is written like any
-other (config, metadata, one checkpoint of the weights, validation figures at
-iteration 0) so embed-goal, eval-alignment, visualize and train-rl take it as they
-take a trained run. Random weights would not be this baseline, so a missing ImageNet
-checkpoint stops the run before anything is written (``xirl_core.train.pretrain``).
+The paper's frozen-backbone baseline (docs/design/baselines.md, "ImageNet features").
+The run is written like any other (config, metadata, one checkpoint of the weights,
+validation figures at iteration 0) so embed-goal, eval-alignment, visualize and train-rl
+take it as they take a trained run. Random weights would not be this baseline, so a
+missing ImageNet checkpoint stops the run before anything is written
+(``xirl_core.train.pretrain``).
 """
 
 from __future__ import annotations

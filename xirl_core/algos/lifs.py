@@ -1,4 +1,4 @@
-"""LIFS baseline: time-aligned invariance plus an autoencoder (spec: Baselines, LIFS).
+"""LIFS baseline: time-aligned invariance plus an autoencoder (docs/design/baselines.md).
 
 The frames of each video are evenly strided, so index t of every video is at the same
 share of its task; ``lifs_loss`` pulls those embeddings together across videos and
@@ -6,9 +6,9 @@ adds the reconstruction error of a decoder (owned by the algorithm and trained w
 the encoder) that rebuilds each augmented frame at 28 x 28. Without the
 reconstruction term the embedding can satisfy the invariance by collapsing; the
 presets also stop early on valid/loss and keep the best weights
-(``train.early_stopping_patience``), as the spec notes LIFS needs.
+(``train.early_stopping_patience``), which LIFS needs (docs/design/baselines.md, "LIFS").
 
-The decoder is the spec's U-Net (``loss.decoder: unet``, both presets): it starts from
+The decoder is the reference's U-Net (``loss.decoder: unet``, both presets): it starts from
 the encoder's last stage map and takes every earlier stage's map as a skip connection
 (``forward_with_feature_maps``, any encoder of ``xirl_core.models.encoders``), so the
 reconstruction's gradient reaches the early stages directly. ``pooled``
@@ -33,16 +33,16 @@ from xirl_core.losses.lifs import lifs_loss
 
 
 class LIFSLossConfig(LossConfig):
-    """Invariance temperature, reconstruction weight and size (spec values), decoder."""
+    """Invariance temperature, reconstruction weight and size (the reference's values), decoder."""
 
     temperature: float = Field(
-        0.1, gt=0.0, description="Invariance: squared L2 distance / temperature (spec: 0.1)."
+        0.1, gt=0.0, description="Invariance: squared L2 distance / temperature (reference: 0.1)."
     )
     reconstruction_weight: float = Field(
-        1.0, ge=0.0, description="Weight of the reconstruction MSE (spec: 1)."
+        1.0, ge=0.0, description="Weight of the reconstruction MSE (reference: 1)."
     )
     reconstruction_size: int = Field(
-        28, ge=4, le=256, description="Side of the reconstructed frame, pixels (spec: 28)."
+        28, ge=4, le=256, description="Side of the reconstructed frame, pixels (reference: 28)."
     )
     decoder_width: int = Field(
         32, ge=1, le=512, description="Channels of the decoder's last stage (at the frame size)."
@@ -50,7 +50,7 @@ class LIFSLossConfig(LossConfig):
     # The default is what a config.yaml without the key (written before the U-Net) ran.
     decoder: Literal["unet", "pooled"] = Field(
         "pooled",
-        description="unet: a U-Net on the encoder's stage maps (the spec; both presets "
+        description="unet: a U-Net on the encoder's stage maps (the reference's; both presets "
         "set it); pooled: from the pooled features alone (runs written before unet).",
     )
 
@@ -104,7 +104,7 @@ class UNetDecoder(nn.Module):
     first, it upsamples (bilinear) to that stage's map, concatenates the map (the skip
     connection) and applies two 3x3 conv + ReLU with that stage's channel count
     (``blocks[i]`` is stage i's). Then it resizes to ``size`` x ``size`` (28 in the
-    spec, whatever the input size), one 3x3 conv + ReLU to ``width`` channels and a
+    reference, whatever the input size), one 3x3 conv + ReLU to ``width`` channels and a
     3x3 conv to RGB, sigmoid. No BatchNorm: it computes the same in training and
     validation. Each map may be of any spatial size (odd ones included)."""
 
@@ -164,7 +164,7 @@ class LIFS(Algorithm):
     loss_config = LIFSLossConfig
     uses_features = True
     # Early stopping: 4 evaluations without a new best valid/loss (cpu: 1000 iterations,
-    # paper: 2000), our choice; the spec says only that it matters.
+    # paper: 2000), our choice; the reference gives no value (docs/design/baselines.md).
     presets = {
         "paper": {
             "data": {"frames_per_video": 15},

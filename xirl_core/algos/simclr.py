@@ -31,8 +31,9 @@ class SimCLR(Algorithm):
     loss_config = SimCLRLossConfig
     second_view = True
     augment_per_frame = True
-    # Our choice (the spec has no values): many frames per batch, few per video, since
-    # every other frame of the batch is a negative; 4000 iterations as TCC.
+    # Our choice (the reference gives no values; docs/design/baselines.md): many frames
+    # per batch, few per video, since every other frame of the batch is a negative; 4000
+    # iterations as TCC.
     presets = {
         "paper": {
             "data": {"videos_per_batch": 16, "frames_per_video": 8},

@@ -15,7 +15,7 @@ from xirl_core.losses.tcc import LOSS_TYPES, SIMILARITIES, TCCOptions, tcc_loss
 
 
 class TCCLossConfig(LossConfig):
-    """The TCC loss (spec: deterministic, regression_mse, l2; temperature: see below)."""
+    """The TCC loss (reference: deterministic, regression_mse, l2; temperature: see below)."""
 
     loss_type: Annotated[str, registry_name("TCC loss type", lambda: LOSS_TYPES)] = Field(
         "regression_mse",
@@ -31,7 +31,7 @@ class TCCLossConfig(LossConfig):
         0.1, gt=0.0, description="Softmax temperature (reference: 1.0, paper text: 0.1)."
     )
     normalize_embeddings: bool = Field(
-        False, description="Unit-normalise embeddings inside the loss (spec: no)."
+        False, description="Unit-normalise embeddings inside the loss (reference: no)."
     )
     variance_lambda: float = Field(
         0.001, ge=0.0, description="Weight of log variance (regression_mse_var)."
@@ -42,19 +42,19 @@ class TCCLossConfig(LossConfig):
     )
     stochastic_matching: bool = Field(
         False,
-        description="Random 2-video cycles from one start frame each (spec: no, every "
+        description="Random 2-video cycles from one start frame each (reference: no, every "
         "ordered pair and frame).",
     )
     num_cycles: int | None = Field(
         None, ge=1, description="Cycles per batch with stochastic matching (default B*T)."
     )
     normalize_indices: bool = Field(
-        True, description="Regress time as frame index / video length (spec: yes)."
+        True, description="Regress time as frame index / video length (reference: yes)."
     )
 
 
 class TCC(Algorithm):
-    """Spec: "TCC loss" (deterministic by default, the X-MAGICAL setting).
+    """TCC as XIRL trains it (docs/design/method.md, "The TCC loss"; deterministic by default).
 
     ``generator`` feeds the cycle draws of stochastic matching (``None``: torch's
     global generator); it is kept here, not in ``TCCOptions``, because it is state
@@ -64,7 +64,7 @@ class TCC(Algorithm):
     frame_sampler = "uniform"
     loss_config = TCCLossConfig
     presets = {
-        # The reference's loss (spec: "Preset paper"; the paper's text: temperature 0.1).
+        # The reference's loss (the paper's text: temperature 0.1; docs/design/method.md).
         "paper": {
             "loss": {
                 "loss_type": "regression_mse",

@@ -1,4 +1,4 @@
-"""TCN baseline: single-view time-contrastive network (spec: Baselines, TCN)."""
+"""TCN baseline: single-view time-contrastive network (docs/design/baselines.md, "TCN")."""
 
 from __future__ import annotations
 
@@ -13,22 +13,26 @@ from xirl_core.losses.tcn import tcn_loss
 
 
 class TCNLossConfig(LossConfig):
-    """Positives within ``pos_radius`` frames, negatives beyond ``neg_radius`` (spec)."""
+    """Positives within ``pos_radius`` frames, negatives beyond ``neg_radius`` (reference)."""
 
-    pos_radius: int = Field(1, ge=1, description="Positives: frames at most this far (spec: 1).")
+    pos_radius: int = Field(
+        1, ge=1, description="Positives: frames at most this far (reference: 1)."
+    )
     neg_radius: int = Field(
-        4, ge=1, description="Negatives: frames more than this far away (spec: 4)."
+        4, ge=1, description="Negatives: frames more than this far away (reference: 4)."
     )
     num_negatives: int = Field(
-        2, ge=1, le=64, description="Negatives drawn per anchor frame (spec: 2)."
+        2, ge=1, le=64, description="Negatives drawn per anchor frame (reference: 2)."
     )
-    # The reference's fixed value; the paper's text learns it (spec: "Preset paper").
+    # The reference's fixed value; the paper's text learns it (docs/design/baselines.md).
     temperature: float = Field(
-        0.1, gt=0.0, description="d = squared L2 distance / temperature (spec: 0.1)."
+        0.1, gt=0.0, description="d = squared L2 distance / temperature (reference: 0.1)."
     )
-    margin: float = Field(1.0, gt=0.0, description="Negatives: max(0, margin - d)^2 (spec: 1).")
+    margin: float = Field(
+        1.0, gt=0.0, description="Negatives: max(0, margin - d)^2 (reference: 1)."
+    )
     normalize_embeddings: bool = Field(
-        True, description="Unit-normalise embeddings inside the loss (spec: yes)."
+        True, description="Unit-normalise embeddings inside the loss (reference: yes)."
     )
 
 

@@ -1,8 +1,9 @@
 """Settings of the per-video training augmentation (``xirl_core.data.augment``).
 
 One sub-model per op, so each lever can be moved on its own (``--set
-augment.blur.p=0``); ``enabled: false`` turns them all off. Defaults are the spec's
-(the reference code's values; the paper's text has crop scale 0.6-1.0).
+augment.blur.p=0``); ``enabled: false`` turns them all off. Defaults are the reference
+code's values (the paper's text has crop scale 0.6-1.0; docs/design/method.md,
+"Augmentation").
 """
 
 from __future__ import annotations

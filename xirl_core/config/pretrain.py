@@ -108,9 +108,9 @@ class PretrainDataConfig(XirlConfig):
         32,
         ge=2,
         description="T, frames sampled per video (fewer when a video of the batch is "
-        "shorter; spec: 40).",
+        "shorter; reference: 40).",
     )
-    videos_per_batch: int = Field(4, ge=2, description="B, videos per batch (spec: 4).")
+    videos_per_batch: int = Field(4, ge=2, description="B, videos per batch (reference: 4).")
     cache: bool = Field(
         True,
         description="Keep decoded, resized frames on disk as .npy, so later runs skip "
@@ -162,7 +162,7 @@ class ModelConfig(XirlConfig):
         32,
         ge=1,
         le=4096,
-        description="Embedding size D (spec: 32); null: no head, the backbone's pooled "
+        description="Embedding size D (reference: 32); null: no head, the backbone's pooled "
         "features are the embedding (512 for resnet18).",
     )
     init: Literal["random", "imagenet"] = Field(
@@ -190,9 +190,9 @@ class ModelConfig(XirlConfig):
 class OptimConfig(XirlConfig):
     """Adam on the encoder."""
 
-    lr: float = Field(1e-4, gt=0.0, description="Learning rate (spec: 1e-5 for ResNet-18).")
-    weight_decay: float = Field(1e-4, ge=0.0, description="Adam's L2 weight decay (spec: 1e-4).")
-    betas: tuple[float, float] = Field((0.9, 0.999), description="Adam betas (spec: 0.9, 0.999).")
+    lr: float = Field(1e-4, gt=0.0, description="Learning rate (reference: 1e-5 for ResNet-18).")
+    weight_decay: float = Field(1e-4, ge=0.0, description="Adam's weight decay (reference: 1e-4).")
+    betas: tuple[float, float] = Field((0.9, 0.999), description="Betas (reference: 0.9, 0.999).")
 
     @field_validator("betas")
     @classmethod
@@ -295,7 +295,7 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
 # resume); any other value shows as a difference.
 ADDED_OFF_VALUES: dict[str, Any] = {
     "train.early_stopping_patience": None,
-    "loss.decoder": "pooled",  # LIFS (its presets choose the spec's unet)
+    "loss.decoder": "pooled",  # LIFS (its presets choose the reference's U-Net)
 }
 
 
@@ -393,8 +393,8 @@ class PretrainConfig(XirlConfig):
 # a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
 # The loss settings are the algorithm's own (``Algorithm.presets``).
 PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
-    # The reference implementation's values (spec: "Preset paper"); the paper's text
-    # differs on several (docs/pretrain.md lists both).
+    # The reference implementation's values; the paper's text differs on several
+    # (docs/design/method.md, "The paper preset"; docs/pretrain.md lists both).
     "paper": {
         "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
         "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},

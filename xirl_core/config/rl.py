@@ -3,7 +3,7 @@
 Two models: ``SACConfig`` (the learner: networks, optimiser, temperature, targets) and
 ``RLConfig`` (what it learns on: embodiment, reward, steps, envs, evaluation, device).
 Defaults are the CPU setting; ``SAC_PRESETS["paper"]`` and ``rl_preset("paper", ...)``
-hold the paper's values (spec xirl.md, "SAC"). Differences of the CPU defaults from the
+hold the paper's values (docs/design/rl.md, "Settings"). Differences of the CPU defaults from the
 paper, and why:
 
 | field        | cpu     | paper      | why                                                     |
@@ -229,7 +229,7 @@ SAC_PRESETS: dict[str, SACConfig] = {
     "paper": SACConfig(hidden_sizes=[1024, 1024], batch_size=1024, lr=1e-4),
 }
 
-# Paper RL steps per embodiment (spec xirl.md, "SAC"; mediumstick: the code's 250k).
+# Paper RL steps per embodiment (docs/design/rl.md; mediumstick: the code's 250k).
 PAPER_STEPS: dict[str, int] = {
     "longstick": 75_000,
     "mediumstick": 250_000,
@@ -247,8 +247,8 @@ CPU_OVERRIDES: dict[str, Any] = {"updates_per_step": 0.5, "seed_steps": 2000, "e
 
 def rl_preset_layer(name: str, embodiment: str) -> dict[str, Any]:
     """The settings preset ``name`` gives an RL run of ``embodiment``, as a config layer:
-    ``cpu`` (the cpu SAC and ``CPU_OVERRIDES``) or ``paper`` (the spec's SAC, 50
-    evaluation episodes); both take the spec's steps for the embodiment, the budget the
+    ``cpu`` (the cpu SAC and ``CPU_OVERRIDES``) or ``paper`` (the paper's SAC, 50
+    evaluation episodes); both take the paper's steps for the embodiment, the budget the
     paper's curves are read at."""
     try:
         name = canonical_name("preset", name, list(SAC_PRESETS))

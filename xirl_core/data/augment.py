@@ -2,8 +2,8 @@
 
 Each op draws its random parameters once per video, from the ``torch.Generator`` it is
 given, and applies them to all T frames: TCC aligns frames across videos, so the
-frames of one video must stay consistent with each other (spec: Sampling, "one random
-draw per video"). The default values are the spec's (the reference code's):
+frames of one video must stay consistent with each other (docs/design/method.md,
+"Augmentation"). The default values are the reference code's:
 
 | op | parameters | probability |
 |---|---|---|

@@ -4,11 +4,11 @@ Two steps, each drawing from a numpy ``Generator`` the trainer seeds from the co
 (and checkpoints, so a resumed run draws the same batches as an uninterrupted one):
 
 - ``sample_videos``: B distinct videos uniformly at random from the whole pool, so
-  one batch mixes the training embodiments (spec: Sampling, "mixed in one batch");
+  one batch mixes the training embodiments (docs/design/method.md, "Sampling");
 - a frame sampler of ``FRAME_SAMPLERS`` (the algorithm names which): indices
   ``(B, T)`` into those videos.
 
-Short videos: the TCC loss needs the same T for every video of a batch, and the spec's
+Short videos: the TCC loss needs the same T for every video of a batch, and the
 "uniform" sampler takes T *distinct* frames. We keep both: a batch whose shortest video
 has fewer than T frames uses T' = that video's frame count for all its videos, so the
 short video contributes all its frames and every index stays distinct. Sampling with
@@ -18,7 +18,7 @@ classification labels. (The reference returned ``range(T)`` for a short video: i
 past its end.) Which rule applies is ``FrameSampler.batch_num_frames``, a method a
 sampler may override.
 
-The samplers (``FRAME_SAMPLERS``; spec: Baselines), for a video of L frames:
+The samplers (``FRAME_SAMPLERS``; docs/design/baselines.md, "Samplers"), for a video of L frames:
 
 - ``uniform`` (TCC, SimCLR): T' sorted distinct frames, uniformly at random;
 - ``window`` (TCN): one contiguous window start .. start + T' - 1, start uniform;
@@ -74,7 +74,7 @@ class FrameSampler(abc.ABC):
 
 
 class UniformFrameSampler(FrameSampler):
-    """T sorted distinct frames drawn uniformly (spec: TCC frame sampler "uniform")."""
+    """T sorted distinct frames drawn uniformly (TCC's sampler, docs/design/method.md)."""
 
     def _sample(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:
         return np.sort(rng.choice(num_frames, size=t, replace=False))
@@ -99,8 +99,8 @@ class StridedFrameSampler(FrameSampler):
         return np.round(np.linspace(0, num_frames - 1, t)).astype(np.int64)
 
 
-# The goal frame is one of a video's last GOAL_FRAMES frames (spec: Baselines, goal
-# classifier, the reference's rule; the paper's text says the last frame only).
+# The goal frame is one of a video's last GOAL_FRAMES frames (the reference's rule,
+# docs/design/baselines.md; the paper's text says the last frame only).
 GOAL_FRAMES = 5
 
 

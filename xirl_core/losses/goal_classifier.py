@@ -1,9 +1,10 @@
 """Goal classifier loss: binary cross-entropy of goal frames against earlier frames.
 
-Spec: Baselines, goal classifier. Each video's frames come from the "goal" sampler:
-index 0 is a goal frame (one of the video's last 5), the other T - 1 are earlier
-frames. The model's one output is a logit; the loss is the mean BCE over all B*T
-frames with label 1 at index 0 and 0 elsewhere. Its reward is sigmoid(logit).
+The goal-classifier baseline (docs/design/baselines.md, "Goal classifier"). Each video's
+frames come from the "goal" sampler: index 0 is a goal frame (one of the video's last
+5), the other T - 1 are earlier frames. The model's one output is a logit; the loss is
+the mean BCE over all B*T frames with label 1 at index 0 and 0 elsewhere. Its reward is
+sigmoid(logit).
 """
 
 from __future__ import annotations

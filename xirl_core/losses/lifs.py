@@ -1,14 +1,14 @@
 """LIFS loss: time-aligned invariance plus an autoencoder's reconstruction.
 
-Spec: Baselines, LIFS (Gupta et al. 2017, "Learning Invariant Feature Spaces"). The T
-frames of each video are evenly strided, so frame t of every video of a batch is at
-the same share of its task; embeddings with the same time index are pulled together
-across videos:
+The LIFS baseline (docs/design/baselines.md, "LIFS"; Gupta et al. 2017, "Learning
+Invariant Feature Spaces"). The T frames of each video are evenly strided, so frame t of
+every video of a batch is at the same share of its task; embeddings with the same time
+index are pulled together across videos:
 
     invariance = mean over time t and video pairs i < j of ||e_it - e_jt||^2 / temperature
 
 and, so that the embedding cannot satisfy that by collapsing, a decoder reconstructs
-each frame (28 x 28) from the encoder's features (the spec's U-Net on its stage maps,
+each frame (28 x 28) from the encoder's features (the reference's U-Net on its stage maps,
 ``xirl_core.algos.lifs``; the decoder is the caller's, this takes its output):
 
     loss = invariance + reconstruction_weight * MSE(reconstruction, target)

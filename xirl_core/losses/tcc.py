@@ -1,8 +1,8 @@
 """Temporal cycle-consistency (TCC) loss: deterministic (all pairs) or stochastic cycles.
 
-Spec: "TCC loss" (the XIRL reference method). For embeddings E (B, T, D), a cycle
-starts at frame t of video i, jumps to its soft nearest neighbour in another video j
-and comes back to i:
+The loss as XIRL defines it (docs/design/method.md, "The TCC loss"). For embeddings E
+(B, T, D), a cycle starts at frame t of video i, jumps to its soft nearest neighbour in
+another video j and comes back to i:
 
     alpha  = softmax(sim(E_i[t], E_j))     (T,)  soft nearest neighbour in j
     v      = alpha @ E_j                   (D,)
@@ -50,7 +50,7 @@ from xirl_core.errors import XirlError
 
 @dataclass(frozen=True)
 class TCCOptions:
-    """The loss's settings, plain values (spec: X-MAGICAL values as defaults).
+    """The loss's settings, plain values (defaults: the X-MAGICAL values, docs/design/method.md).
 
     The fields are exactly ``tcc_loss``'s keyword arguments (less ``generator``, which
     is state, not a setting), so ``tcc_loss(e, i, n, **dataclasses.asdict(opts))``

@@ -1,10 +1,11 @@
 """Time-contrastive (TCN) loss, single view: nearby frames together, distant ones apart.
 
-Spec: Baselines, TCN. Within each video of the batch, every frame is an anchor; its
-positives are the frames at most ``pos_radius`` frames away (index distance, so +-1:
-two positives, one at either end of a window), its negatives ``num_negatives`` frames
-drawn uniformly, with replacement, from those more than ``neg_radius`` frames away.
-With d = ||e_a - e_x||^2 / temperature (unit-normalised embeddings by default):
+The reference's TCN baseline (docs/design/baselines.md, "TCN"). Within each video of the
+batch, every frame is an anchor; its positives are the frames at most ``pos_radius``
+frames away (index distance, so +-1: two positives, one at either end of a window), its
+negatives ``num_negatives`` frames drawn uniformly, with replacement, from those more
+than ``neg_radius`` frames away. With d = ||e_a - e_x||^2 / temperature (unit-normalised
+embeddings by default):
 
     loss(anchor) = sum over positives of d  +  sum over negatives of max(0, margin - d)^2
 

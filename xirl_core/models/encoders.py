@@ -37,7 +37,7 @@ class SmallCNN(nn.Module):
     Channels start at ``width`` and double per block up to ``8 * width``. Meant for
     32-128 px inputs trained from scratch on a CPU: at 64 px, ``depth`` 4 leaves a
     4 x 4 map before the pool. The output is a plain linear embedding (no norm), as the
-    reference's ResNet-18 head (spec: Encoder, "one Linear(512, 32)"); with
+    reference's ResNet-18 head (one Linear(512, 32), docs/design/method.md); with
     ``embedding_dim=None`` there is no head and the pooled features are the output.
     ``features`` is the conv stack (a module, not a method as on the ResNet: the name
     is in the state dicts of existing checkpoints); each block is a stage.

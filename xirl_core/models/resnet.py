@@ -6,7 +6,7 @@ torch hub cache) loads into it with :func:`load_imagenet_weights`; torchvision i
 not needed. Instead of the 1000-way ``fc`` the encoder ends in ``head``, a
 ``Linear(feature_dim, embedding_dim)`` (the reference's "one Linear(512, 32)"), or
 none (``embedding_dim=None``: the 512-d pooled features are the embedding, the
-ImageNet baseline of the spec).
+ImageNet baseline, docs/design/baselines.md).
 
 Input is float (N, 3, H, W) in [0, 1] with no ImageNet mean/std normalisation, as in
 the XIRL reference. Nothing here downloads anything.

@@ -1,4 +1,4 @@
-"""Distance kinds between embeddings and the goal embedding (spec: Pipeline, step 4).
+"""Distance kinds between embeddings and the goal embedding (docs/design/method.md, step 4).
 
 "l2" is the reference code's plain euclidean distance (the default); "squared" is the
 paper text's form. Both are multiplied by the same ``distance_scale`` = 1 / (mean L2

@@ -1,12 +1,13 @@
 """``embed_goal``: what a run's reward needs, from its training videos.
 
-Spec: Pipeline, step 3. The first and last frames of every training video (train
-split, the run's training embodiments) go through ``preprocess_frames`` without
-augmentation (the reference used augmented frames here: spec FIX) and the run's
-encoder; the run's reward kind (``Algorithm.reward_kind``, ``REWARD_KINDS``) makes its
-files from them: for the distance-to-goal reward, g = mean phi(last frame) in
-``goal.npy`` and distance_scale = 1 / mean ||phi(first frame) - g||_2; the goal
-classifier needs nothing embedded and only records its probabilities on those frames.
+Step 3 of the pipeline (docs/design/method.md). The first and last frames of every
+training video (train split, the run's training embodiments) go through
+``preprocess_frames`` without augmentation (the reference used augmented frames here, a
+defect we correct) and the run's encoder; the run's reward kind
+(``Algorithm.reward_kind``, ``REWARD_KINDS``) makes its files from them: for the
+distance-to-goal reward, g = mean phi(last frame) in ``goal.npy`` and
+distance_scale = 1 / mean ||phi(first frame) - g||_2; the goal classifier needs nothing
+embedded and only records its probabilities on those frames.
 
 Writes ``reward.json`` (the kind, its settings, the render size, and the checkpoint it
 was made from with its sha256) into the run folder; ``load_reward`` refuses a run

@@ -4,12 +4,12 @@ A ``RewardModel`` is a callable on uint8 RGB frames (N, H, W, 3) of any size (th
 through ``preprocess_frames``): one forward pass of the run's encoder in eval mode
 without gradients, then the kind's map from embeddings to rewards. ``render_size`` is
 the resolution the encoder's training frames were rendered at: render env frames at
-that size before calling it, so they look like the demos (spec: Names).
+that size before calling it, so they look like the demos (docs/design/method.md).
 
 Reward kinds (``REWARD_KINDS``; an algorithm names its own, ``Algorithm.reward_kind``):
 
-- ``goal_distance``: -distance_scale * distance(phi(frame), g), <= 0 (spec: Pipeline,
-  step 4); files goal.npy and reward.json;
+- ``goal_distance``: -distance_scale * distance(phi(frame), g), <= 0 (step 4 of the
+  pipeline, docs/design/method.md); files goal.npy and reward.json;
 - ``goal_probability``: sigmoid(logit(frame)) in [0, 1], the goal classifier's
   probability that the frame is a goal frame; file reward.json.
 
@@ -134,8 +134,8 @@ class RewardKind(abc.ABC):
 
 
 class GoalDistance(RewardKind):
-    """Spec: Pipeline, step 3: g = mean phi(last frames); distance_scale = 1 / the mean
-    L2 distance of phi(first frames) to g."""
+    """Step 3 of the pipeline (docs/design/method.md): g = mean phi(last frames);
+    distance_scale = 1 / the mean L2 distance of phi(first frames) to g."""
 
     name = "goal_distance"
 

@@ -4,7 +4,7 @@
 is built from (envs, wrappers, reward sources, collector, buffer, SAC, evaluation)
 are importable on their own.
 
-Differences from the reference implementation (spec xirl.md, "SAC"):
+Differences from the reference implementation (docs/design/rl.md):
 - A time-limit truncation bootstraps; only a real termination (none in SweepToTop)
   cuts the critic target. The buffer stores ``terminated`` only.
 - Learned rewards are computed for all ``num_envs`` envs in one reward-model call

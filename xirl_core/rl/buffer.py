@@ -1,8 +1,9 @@
 """The replay buffer: numpy arrays of (obs, action, reward, next_obs, terminated).
 
 Only ``terminated`` is stored as an episode end: a time-limit truncation is not the end
-of the task, and its transition must still bootstrap (spec xirl.md, FIX). Transitions
-are written in arrival order into a ring; sampling is uniform with replacement.
+of the task, and its transition must still bootstrap (docs/design/rl.md,
+"Bootstrapping"). Transitions are written in arrival order into a ring; sampling is
+uniform with replacement.
 
 For resuming, ``save`` writes the filled rows as one ``.npy`` per field plus
 ``buffer.json`` (no pickle); the caller makes the folder appear atomically.

@@ -1,10 +1,10 @@
 """One training step of N envs, turned into N transitions with their rewards.
 
-The order inside a step is what makes learned rewards right (spec xirl.md, FIX):
-step all envs to s_{t+1}; render every s_{t+1} (before any reset, so an episode's last
-transition is paired with its own last frame, not the next episode's first); compute
-all N rewards in one call of the reward source; only then reset the finished envs.
-Every env step yields exactly one transition, in env order, none dropped.
+The order inside a step is what makes learned rewards right (docs/design/rl.md, "Learned
+rewards"): step all envs to s_{t+1}; render every s_{t+1} (before any reset, so an
+episode's last transition is paired with its own last frame, not the next episode's
+first); compute all N rewards in one call of the reward source; only then reset the
+finished envs. Every env step yields exactly one transition, in env order, none dropped.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ import xmagical
 from xirl_core.rl.rewards import RewardSource
 from xirl_core.rl.wrappers import StackStates
 
-REWARD_VIEW = "allo"  # the learned reward sees the whole arena (spec xmagical.md)
+REWARD_VIEW = "allo"  # the learned reward sees the whole arena, as the demos do
 
 
 def make_rl_env(

@@ -1,6 +1,6 @@
 """Evaluation: seeded episodes with deterministic actions on envs kept apart from training.
 
-The score is XIRL's success metric (spec xirl.md, "SAC"): the mean over episodes of the
+The score is XIRL's success metric (docs/design/rl.md): the mean over episodes of the
 final ``info["eval_score"]`` (the fraction of debris in the goal when the episode
 ends). The return is that of the env's own sparse reward, so it means the same for
 every reward kind. Episodes run side by side, one env each, so the policy acts on all

@@ -1,4 +1,4 @@
-"""SAC's networks: ReLU MLPs with orthogonal weights and zero biases (spec xirl.md, "SAC").
+"""SAC's networks: ReLU MLPs with orthogonal weights and zero biases (docs/design/rl.md).
 
 - ``SquashedGaussianActor``: obs -> a diagonal Gaussian over pre-tanh actions, its
   log-std squashed smoothly into [log_std_min, log_std_max]; actions are tanh of a

@@ -4,9 +4,10 @@ One ``update`` per call: the critics every call; the actor and the temperature e
 ``actor_update_every`` calls; the target critics (Polyak, ``tau``) every
 ``critic_target_update_every`` calls (reference: 1 and 2).
 
-Bootstrapping (spec xirl.md, FIX): the critic target is cut only by a real
-termination. A time-limit truncation is no end of the task, so its transition is stored
-with ``terminated = 0`` and bootstraps from Q(s_{t+1}) like any other.
+Bootstrapping (a defect of the reference we correct; docs/design/rl.md): the critic
+target is cut only by a real termination. A time-limit truncation is no end of the task,
+so its transition is stored with ``terminated = 0`` and bootstraps from Q(s_{t+1}) like
+any other.
 
 Speed without changing the algorithm (benchmarks/rl_throughput.py): with
 ``precision="bf16"`` the networks' forward passes in ``update`` (critic, target critic,
@@ -84,7 +85,7 @@ class SAC:
         self.critic_target_update_every = int(critic_target_update_every)
         self.actor_update_every = int(actor_update_every)
         self.learn_temperature = bool(learn_temperature)
-        # -|A|: the usual heuristic target (spec xirl.md, "SAC").
+        # -|A|: the usual heuristic target (docs/design/rl.md).
         self.target_entropy = -float(action_dim) if target_entropy is None else target_entropy
         self.actor = SquashedGaussianActor(
             obs_dim, action_dim, list(hidden_sizes), log_std_min, log_std_max

@@ -115,7 +115,7 @@ class AlignmentSettings(XirlConfig):
     """``xirl eval-alignment``'s options, as a sweep's eval-alignment cells take them."""
 
     split: Split = Field("valid", description="train or valid.")
-    max_videos: int = Field(20, ge=2, description="Videos per embodiment (spec: 20).")
+    max_videos: int = Field(20, ge=2, description="Videos per embodiment (reference: 20).")
     rollouts: int = Field(
         20, ge=0, description="Noisy-expert rollouts per embodiment for the reward figure."
     )
