@@ -1,4 +1,4 @@
-"""Does `xirl pretrain --preset cpu` learn a cross-body progress embedding? (issue 5)
+"""Does `xirl pretrain --preset cpu` learn a cross-body progress embedding?
 
 For each held-out embodiment: pretrain with the cpu preset on the other three, and
 write the untrained control (same encoder, same seed, no training); both are scored on

@@ -1,4 +1,4 @@
-"""Does the TCC reward teach a held-out body? SAC learning curves over seeds (issue 7).
+"""Does the TCC reward teach a held-out body? SAC learning curves over seeds.
 
 For one held-out embodiment: `xirl train-rl --preset cpu` with the TCC reward of the
 encoder pretrained on the other three (``experiments/pretrain_quality.py`` writes it

@@ -1,7 +1,7 @@
 # The CPU version of the paper's cross-embodiment grid: every algorithm that runs on
 # this machine (ImageNet needs a local ResNet-18 checkpoint, which it has not), the
 # sparse env reward beside them, all four held-out bodies, 3 seeds, the `cpu` presets
-# (small CNN at 64 px, 3000 iterations; SAC 2 x 256, the spec's steps per body). The
+# (small CNN at 64 px, 3000 iterations; SAC 2 x 256, the paper's steps per body). The
 # dataset is the one docs/results.md uses: 120 scripted demos per body at 96 px.
 #
 # 5 algorithms x 4 bodies = 20 pretrainings; 6 rewards x 4 bodies x 3 seeds = 72 RL

@@ -1,8 +1,8 @@
-# XIRL's cross-embodiment experiment (Zakka et al., CoRL 2021; spec xirl.md): for each
+# XIRL's cross-embodiment experiment (Zakka et al., CoRL 2021; docs/design/): for each
 # held-out embodiment, an encoder pretrained on the demos of the other three, then SAC
 # on the held-out one with that encoder's reward, 5 seeds each, with the reference
 # implementation's values (preset paper: ResNet-18 from ImageNet at 112 px, 4000 TCC
-# iterations; SAC 2 x 1024, batch 1024; RL steps per embodiment from the spec:
+# iterations; SAC 2 x 1024, batch 1024; RL steps per embodiment from the paper:
 # longstick 75k, mediumstick 250k, shortstick 500k, gripper 500k).
 #
 # 5 algorithms x 4 held-out bodies x 5 seeds = 100 RL runs over 16 pretrainings (the

@@ -1,7 +1,7 @@
-# XIRL's same-embodiment experiment (Zakka et al., CoRL 2021; spec xirl.md): for each
+# XIRL's same-embodiment experiment (Zakka et al., CoRL 2021; docs/design/): for each
 # embodiment, an encoder pretrained on that embodiment's own demos, then SAC on it
 # with that encoder's reward, 5 seeds each, with the reference implementation's values
-# (preset paper; RL steps per embodiment from the spec: longstick 75k, mediumstick
+# (preset paper; RL steps per embodiment from the paper: longstick 75k, mediumstick
 # 250k, shortstick 500k, gripper 500k).
 #
 # 5 algorithms x 4 embodiments x 5 seeds = 100 RL runs over 16 pretrainings (the

@@ -24,7 +24,7 @@ def eval_alignment(
     embodiments: Annotated[
         str | None, typer.Option(help="Embodiments to score, comma-separated (default: all).")
     ] = None,
-    max_videos: Annotated[int, typer.Option(help="Videos per embodiment (spec: 20).")] = 20,
+    max_videos: Annotated[int, typer.Option(help="Videos per embodiment (reference: 20).")] = 20,
     rollouts: Annotated[
         int, typer.Option(help="Noisy-expert rollouts per embodiment for the reward figure.")
     ] = 20,

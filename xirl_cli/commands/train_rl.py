@@ -1,7 +1,7 @@
 """``xirl train-rl``: SAC on one embodiment with the env's or a learned reward (docs/rl.md).
 
 Settings are layered as in ``xirl pretrain``: the preset (``paper`` with a CUDA GPU,
-``cpu`` without; paper also sets the spec's steps for the embodiment), ``--config
+``cpu`` without; paper also sets the paper's steps for the embodiment), ``--config
 FILE.yaml``, the shorthand flags, then ``--set key=value``. ``--reward ALGO`` takes the
 reward of the pretraining run ``xirl pretrain --holdout EMB --algo ALGO`` wrote, unless
 ``--pretrained`` names another.
@@ -89,7 +89,7 @@ def train_rl(
     preset: Annotated[
         str | None,
         typer.Option(
-            help="paper (the spec's SAC) or cpu (default: paper with a CUDA GPU, cpu without)."
+            help="paper (the paper's SAC) or cpu (default: paper with a CUDA GPU, cpu without)."
         ),
     ] = None,
     config_file: ConfigFileOption = None,
