@@ -1,6 +1,6 @@
 """Goal classifier: the BCE on hand-made logits, a step that lowers it, and its reward
 (goal probabilities in [0, 1], no goal embedding) through embed-goal, load_reward and a
-short SAC run (the reference's goal-classifier buffer could not run: spec FIX)."""
+short SAC run (the reference's goal-classifier buffer could not run; docs/design/rl.md)."""
 
 from __future__ import annotations
 
@@ -96,7 +96,7 @@ def test_embed_goal_command_says_what_it_wrote(classifier_run):
 
 
 def test_sac_trains_on_the_goal_classifier_reward(classifier_run, tmp_path):
-    """The spec's FIX: the reference's goal-classifier buffer could not run; ours takes
+    """The reference's goal-classifier buffer could not run (docs/design/rl.md); ours takes
     it like any learned reward, every transition rewarded with a probability."""
     from test_rl_train import tiny
 

@@ -1,4 +1,4 @@
-"""LIFS: invariance and reconstruction on hand-made inputs, the decoders (the spec's
+"""LIFS: invariance and reconstruction on hand-made inputs, the decoders (the reference's
 U-Net on every encoder's stage maps, and the pooled one of older runs), a step that
 lowers the loss, and a run: the decoder is trained and checkpointed, resuming is exact,
 a run folder written before the U-Net resumes with its pooled decoder, and early
@@ -156,7 +156,7 @@ def test_with_equal_embeddings_the_loss_is_the_unets_reconstruction_alone(one_th
 
 
 def test_the_decoder_setting_and_its_presets():
-    """unet in both presets (the spec); a config without the key means pooled."""
+    """unet in both presets (the reference's decoder); a config without the key means pooled."""
     assert set(typing.get_args(LIFSLossConfig.model_fields["decoder"].annotation)) == set(DECODERS)
     for preset in ("paper", "cpu"):
         config = resolve_layers(PretrainConfig, pretrain_preset(preset, "lifs"))

@@ -36,9 +36,9 @@ def test_loss_of_hand_made_embeddings():
     idx = torch.arange(6).unsqueeze(0)
     loss = tcn_loss(SIX.unsqueeze(0), idx, temperature=4.0)
     assert loss.item() == pytest.approx(1.6 / 6, abs=1e-6)
-    # The spec's temperature 0.1: every negative is 20 away (no hinge), positives x 40.
-    spec = tcn_loss(SIX.unsqueeze(0), idx, temperature=0.1)
-    assert spec.item() == pytest.approx((8 + 8 + 4 + 4) / 6, abs=1e-5)
+    # The reference's temperature 0.1: every negative is 20 away (no hinge), positives x 40.
+    reference = tcn_loss(SIX.unsqueeze(0), idx, temperature=0.1)
+    assert reference.item() == pytest.approx((8 + 8 + 4 + 4) / 6, abs=1e-5)
     # Two videos: the mean over all 12 anchors; unnormalised input is normalised first.
     both = tcn_loss(torch.stack([SIX, 3 * SIX]), torch.arange(6).repeat(2, 1), temperature=4.0)
     assert both.item() == pytest.approx(1.6 / 6, abs=1e-6)

@@ -72,7 +72,7 @@ def test_learned_reward_defaults_to_the_pretraining_runs_folder(tcc_run, monkeyp
     assert config.reward_run.as_posix() == "runs/pretrain/tcc-holdout-longstick"
 
 
-def test_paper_preset_takes_the_spec_steps():
+def test_paper_preset_takes_the_papers_steps():
     from xirl_cli.commands.train_rl import resolve_config
 
     config = resolve_config("mediumstick", "env", None, None, None, None, "paper", None, [],

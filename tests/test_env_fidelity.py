@@ -1,4 +1,4 @@
-"""Figures measured on the original X-MAGICAL (spec: /work/shared/spec/xmagical.md) that
+"""Figures measured on the original X-MAGICAL (docs/xmagical.md, "Fidelity") that
 our re-implementation must reproduce: state vector, camera, colours, motion, the goal
 test, the gripper and the straight-up sanity runs."""
 
@@ -115,7 +115,7 @@ def test_robot_pixel_position_at_reset_allo():
     assert rows.max() - rows.min() == pytest.approx(0.1 * SCALE_384, abs=3)
 
 
-def test_renderer_transform_maps_the_spec_points():
+def test_renderer_transform_maps_the_measured_points():
     renderer = xmagical.render.Renderer(384)
     pts = renderer._allo_pixels(np.array([[0.0, 0.0], [0.0, -0.6], [-1.122, 1.122]]))
     np.testing.assert_array_equal(pts, [[192, 192], [192, 295], [0, 0]])
@@ -352,7 +352,7 @@ def test_longstick_straight_up_solves_demo_at_step_14():
     assert all(r == 1.0 for r in rewards[13:])  # stays solved; no early termination
     assert truncated and not terminated
     # Debris stop at the wall (inner face 1.1, AABB half-extent 0.1085, slop 0.01). They
-    # reach 1.0015 here; the spec's original reached ~0.994 (less sink into the wall).
+    # reach 1.0015 here; the original reached ~0.994 (less sink into the wall).
     # Not pinned: it does not change the score, see docs/xmagical.md.
     assert max(d.body.position.y for d in env.unwrapped.debris) < 1.1 - 0.1085 + 0.0101
 

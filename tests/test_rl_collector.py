@@ -1,10 +1,11 @@
 """Batched rewards: every stored transition gets the reward of its own next frame.
 
 The reference computed learned rewards in batches inside its buffer and dropped about
-one transition in 65 (spec xirl.md, FIX). Here a run crosses many episode ends with
-several envs; then each env's episodes are replayed alone, with the actions stored in
-the buffer, and every stored (obs, action, reward, next_obs, terminated) must match
-that replay: the frame the reward model saw is the render of s_{t+1} before any reset.
+one transition in 65 (docs/design/rl.md, "Learned rewards"). Here a run crosses many
+episode ends with several envs; then each env's episodes are replayed alone, with the
+actions stored in the buffer, and every stored (obs, action, reward, next_obs,
+terminated) must match that replay: the frame the reward model saw is the render of
+s_{t+1} before any reset.
 """
 
 from __future__ import annotations

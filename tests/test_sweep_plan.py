@@ -124,7 +124,7 @@ def paper_counts(path: Path) -> tuple[int, int, int]:
 def test_paper_grids_dry_run(name, tmp_path):
     path = GRIDS / f"{name}.yaml"
     rl, trained, untrained = paper_counts(path)
-    assert (rl, trained, untrained) == (100, 16, 4)  # spec: 5 algorithms, 4 bodies, 5 seeds
+    assert (rl, trained, untrained) == (100, 16, 4)  # the paper's 5 algorithms, 4 bodies, 5 seeds
     result = CliRunner().invoke(app, ["sweep", str(path), "--dry-run", "-o", str(tmp_path)])
     assert result.exit_code == 0, result.output
     assert f"pretrain: {trained} trainings + {untrained} untrained encoders" in result.stdout

@@ -14,8 +14,9 @@ from xirl_core.losses.tcc import LOSS_TYPES, TCCOptions, draw_cycles, tcc_loss
 
 
 def reference_tcc(embs, idxs, lens, o: TCCOptions, cycles=None) -> torch.Tensor:
-    """The spec's definition, one cycle (i, j, start row) at a time; ``cycles`` defaults
-    to the deterministic set, every row of every ordered pair."""
+    """The definition (docs/design/method.md, "The TCC loss"), one cycle (i, j, start
+    row) at a time; ``cycles`` defaults to the deterministic set, every row of every
+    ordered pair."""
     b, t, d = embs.shape
     if cycles is None:
         cycles = [(i, j, r) for i in range(b) for j in range(b) if i != j for r in range(t)]
