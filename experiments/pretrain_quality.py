@@ -19,13 +19,14 @@ import argparse
 import json
 from pathlib import Path
 
+import xmagical
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.io import atomic_write_bytes
 from xirl_core.train import pretrain, write_untrained_run
 from xirl_core.train import run_folder as rf
 
-EMBODIMENTS = ("gripper", "shortstick", "mediumstick", "longstick")
+EMBODIMENTS = xmagical.EMBODIMENT_NAMES
 EVAL_VIDEOS = 20
 
 

@@ -35,7 +35,7 @@ import torch
 import xmagical
 from xirl_core.reward import load_reward
 
-EMBODIMENTS = ("gripper", "shortstick", "mediumstick", "longstick")
+EMBODIMENTS = xmagical.EMBODIMENT_NAMES
 LEFT_BEHIND = (-0.8, 0.0)  # the third block, where a layout starts it (y 0, x -0.8)
 GOAL_Y = 0.96  # the goal zone's centre line
 

@@ -356,6 +356,8 @@ class Gripper(Embodiment):
         return out + inner + [Polygon(disc, palette.ROBOT_FILL, palette.ROBOT_OUTLINE)]
 
 
+# In this order everywhere (``EMBODIMENT_NAMES``): xirl derives seeds from an
+# embodiment's index, so never reorder; add new embodiments at the end.
 EMBODIMENTS: dict[str, type[Embodiment]] = {
     cls.name: cls for cls in (Gripper, Shortstick, Mediumstick, Longstick)
 }

@@ -11,7 +11,7 @@ from xmagical.variants import VARIANTS
 
 NAMESPACE = "xmagical"
 ENTRY_POINT = "xmagical.sweep_to_top:SweepToTopEnv"
-EMBODIMENT_NAMES = ("gripper", "shortstick", "mediumstick", "longstick")
+EMBODIMENT_NAMES: tuple[str, ...] = tuple(EMBODIMENTS)
 HORIZONS = {"gripper": 100, "shortstick": 100, "mediumstick": 100, "longstick": 50}
 
 

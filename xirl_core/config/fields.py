@@ -19,11 +19,8 @@ from pydantic import BeforeValidator, Field
 
 import xmagical
 
-# The fixed order of the four embodiments. Seeds derive from an embodiment's index in
-# this tuple, so it must never be reordered (append new embodiments at the end).
-EMBODIMENTS: tuple[str, ...] = ("gripper", "shortstick", "mediumstick", "longstick")
-if tuple(xmagical.EMBODIMENT_NAMES[: len(EMBODIMENTS)]) != EMBODIMENTS:  # pragma: no cover
-    raise ImportError("xmagical.EMBODIMENT_NAMES changed order; seeding relies on it")
+# The embodiments in their fixed order (seeds derive from an embodiment's index here).
+EMBODIMENTS: tuple[str, ...] = xmagical.EMBODIMENT_NAMES
 
 SPLITS: tuple[str, ...] = ("train", "valid")
 
