@@ -1,11 +1,13 @@
 """Crash-safe file writes: write to a temporary name in the same folder, then rename.
 
 ``os.replace`` within one folder is atomic on POSIX and Windows, so a reader (or a
-resumed run) sees either the old file or the complete new one, never half of it.
+resumed run) sees either the old file or the complete new one, never half of it. The
+readers and the file checksum beside them are the ones every module shares.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import os
@@ -16,6 +18,16 @@ from typing import Any
 import numpy as np
 
 TEMP_PREFIX = ".tmp-"
+
+
+def file_sha256(path: Path) -> str:
+    """Hex sha256 of a file's bytes, read in 1 MiB blocks (checkpoints can be large): what
+    ties a reward, a run or a dataset to the exact file it was made from."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def temp_sibling(path: Path, suffix: str = "") -> Path:

@@ -29,9 +29,9 @@ from xirl_core.data.dataset import VideoRecord, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.errors import DatasetError, RewardError
 from xirl_core.folder_lock import check_unlocked
-from xirl_core.io import atomic_write_json
+from xirl_core.io import atomic_write_json, file_sha256
 from xirl_core.preprocess import resize_frames
-from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION, file_sha256
+from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION
 from xirl_core.reward.model import REWARD_KINDS
 from xirl_core.train import run_folder as rf
 

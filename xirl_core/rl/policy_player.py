@@ -22,7 +22,6 @@ env seed alone.
 
 from __future__ import annotations
 
-import hashlib
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +33,7 @@ from xirl_core.config.collect import CHECKPOINT_PREFIX, is_checkpoint_policy
 from xirl_core.config.rl import RLConfig
 from xirl_core.errors import RunError, XirlError
 from xirl_core.folder_kinds import RL_RUN, refuse_other_kind
+from xirl_core.io import file_sha256
 from xirl_core.rl.checkpoint import LATEST
 from xirl_core.rl.networks import SquashedGaussianActor
 from xirl_core.rl.run_folder import CHECKPOINT_DIR, CONFIG_FILE
@@ -68,11 +68,7 @@ class PolicyCheckpoint:
 
     def digest(self) -> str:
         """sha256 of the checkpoint file (a dataset records which weights made it)."""
-        h = hashlib.sha256()
-        with open(self.file, "rb") as f:
-            for chunk in iter(lambda: f.read(1 << 20), b""):
-                h.update(chunk)
-        return h.hexdigest()
+        return file_sha256(self.file)
 
 
 def locate_checkpoint(path: str | Path) -> PolicyCheckpoint:

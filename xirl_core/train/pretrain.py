@@ -43,7 +43,6 @@ the folder checked anew, when it is claimed.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import math
 import os
 import platform
@@ -69,6 +68,7 @@ from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.devices import resolve_device
 from xirl_core.errors import DatasetError, RunError
 from xirl_core.folder_lock import check_unlocked, folder_lock, has_entries
+from xirl_core.io import file_sha256
 from xirl_core.models.precision import FastEncoder, resolve_precision
 from xirl_core.models.resnet import find_imagenet_checkpoint
 from xirl_core.stop_requests import StopRequest, stop_requests
@@ -619,7 +619,7 @@ def _relative(path: Path | None, root: Path) -> str | None:
 def _manifest_hash(root: Path) -> str | None:
     """sha256 of dataset.json: which exact dataset (settings and demos) was used."""
     path = manifest_path(root)
-    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+    return file_sha256(path) if path.is_file() else None
 
 
 def _board(folder: Path) -> Any:
