@@ -14,15 +14,34 @@ from xirl_core.data.augment import (
     GaussianBlur,
     RandomGray,
     RandomResizedCrop,
+    _hue_max_min_chroma,
+    _rgb_from_hue,
     adjust_hue,
     blur_kernel_size,
     blur_matrix,
-    hsv_to_rgb,
     resized_crop,
     rgb_to_gray,
-    rgb_to_hsv,
 )
 from xirl_core.train.factory import build_augment
+
+
+def rgb_to_hsv(video: torch.Tensor) -> torch.Tensor:
+    """(..., 3, H, W) RGB in [0, 1] -> HSV, hue in [0, 1) turns, from the two helpers
+    ``adjust_hue`` is built of, so testing the conversions tests them."""
+    hue3, maxc, _, chroma = _hue_max_min_chroma(video)
+    out = torch.empty_like(video, memory_format=torch.contiguous_format)
+    hue, sat, val = out.unbind(-3)
+    torch.add(hue3, 3.0, out=hue).div_(6.0).remainder_(1.0)
+    torch.div(chroma, maxc, out=sat).nan_to_num_(0.0)  # black: 0 / 0 -> 0
+    val.copy_(maxc)
+    return out
+
+
+def hsv_to_rgb(video: torch.Tensor) -> torch.Tensor:
+    """Inverse of ``rgb_to_hsv``."""
+    h, s, v = video.unbind(-3)
+    chroma = v * s
+    return _rgb_from_hue(torch.mul(h, 6.0).remainder_(6.0), v, v - chroma, chroma)
 
 
 def gen(seed=0):

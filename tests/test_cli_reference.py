@@ -15,6 +15,14 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "cli.md"
 
 
+def command_paths(app: typer.Typer, prog_name: str = "xirl") -> list[str]:
+    """Every command path of ``app`` the generator walks: "xirl", "xirl collect"..."""
+    root = typer.main.get_command(app)
+    return [
+        ctx.command_path for _, ctx in reference.walk(root, reference.root_context(root, prog_name))
+    ]
+
+
 def registered_paths(typer_app: typer.Typer, prefix: str) -> list[str]:
     """Command paths read off typer's own registrations, not the click tree the
     generator walks, so a command the generator skipped would be noticed."""
@@ -42,7 +50,7 @@ def test_every_registered_command_has_a_section():
     assert len(expected) >= 11  # 5 commands, the visualize group and its 5 subcommands
     missing = [p for p in expected if p not in headings]
     assert not missing, f"commands without a section in the reference: {missing}"
-    assert sorted(reference.command_paths(app)) == sorted(["xirl", *expected])
+    assert sorted(command_paths(app)) == sorted(["xirl", *expected])
 
 
 def test_the_page_does_not_depend_on_the_terminal(monkeypatch):
@@ -110,7 +118,7 @@ def test_tiny_app_rows_usage_and_help():
 
 
 def test_tiny_app_command_paths():
-    assert reference.command_paths(tiny_app(), "tiny") == [
+    assert command_paths(tiny_app(), "tiny") == [
         "tiny",
         "tiny fit",
         "tiny plot",

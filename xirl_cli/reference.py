@@ -64,12 +64,6 @@ def root_context(command: Any, prog_name: str) -> Any:
     return command.context_class(command, info_name=prog_name)
 
 
-def command_paths(app: typer.Typer, prog_name: str = "xirl") -> list[str]:
-    """Every command path of ``app`` the reference documents: "xirl", "xirl collect"..."""
-    root = typer.main.get_command(app)
-    return [ctx.command_path for _, ctx in walk(root, root_context(root, prog_name))]
-
-
 def render(app: typer.Typer, prog_name: str = "xirl", regenerate: str = REGENERATE) -> str:
     """The whole reference page of ``app`` as Markdown (ends with one newline)."""
     return render_command(typer.main.get_command(app), prog_name, regenerate)

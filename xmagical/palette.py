@@ -42,7 +42,6 @@ _BASE: dict[str, RGB] = {
     "blue": (135, 185, 211),
     "yellow": (254, 213, 123),
 }
-COLOUR_NAMES: tuple[str, ...] = tuple(_BASE)
 
 DEBRIS_FILL: dict[str, RGB] = dict(_BASE)
 DEBRIS_OUTLINE: dict[str, RGB] = {k: darken(v) for k, v in _BASE.items()}

@@ -82,4 +82,3 @@ def _star() -> DebrisShape:
 DEBRIS_SHAPES: dict[str, DebrisShape] = {
     s.name: s for s in (_square(), _pentagon(), _star(), _circle())
 }
-SHAPE_NAMES: tuple[str, ...] = tuple(DEBRIS_SHAPES)

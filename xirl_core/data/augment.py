@@ -197,24 +197,6 @@ def _rgb_from_hue(
     return out.clamp_(0.0, 1.0)
 
 
-def rgb_to_hsv(video: torch.Tensor) -> torch.Tensor:
-    """(..., 3, H, W) RGB in [0, 1] -> HSV, hue in [0, 1) turns."""
-    hue3, maxc, _, chroma = _hue_max_min_chroma(video)
-    out = torch.empty_like(video, memory_format=torch.contiguous_format)
-    hue, sat, val = out.unbind(-3)
-    torch.add(hue3, 3.0, out=hue).div_(6.0).remainder_(1.0)
-    torch.div(chroma, maxc, out=sat).nan_to_num_(0.0)  # black: 0 / 0 -> 0
-    val.copy_(maxc)
-    return out
-
-
-def hsv_to_rgb(video: torch.Tensor) -> torch.Tensor:
-    """Inverse of ``rgb_to_hsv``."""
-    h, s, v = video.unbind(-3)
-    chroma = v * s
-    return _rgb_from_hue(torch.mul(h, 6.0).remainder_(6.0), v, v - chroma, chroma)
-
-
 def adjust_brightness(video: torch.Tensor, factor: float) -> torch.Tensor:
     """``blend(video, 0, factor)``."""
     return video.mul(factor).clamp_(0.0, 1.0)

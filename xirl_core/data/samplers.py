@@ -15,8 +15,7 @@ short video contributes all its frames and every index stays distinct. Sampling 
 replacement instead would put duplicate frames in a video, which gives the soft
 nearest neighbour extra weight on them and two rows with one frame but different
 classification labels. (The reference returned ``range(T)`` for a short video: indices
-past its end.) Which rule applies is ``FrameSampler.batch_num_frames``, a method a
-sampler may override.
+past its end.) ``FrameSampler.sample`` applies that rule for every sampler.
 
 The samplers (``FRAME_SAMPLERS``; docs/design/baselines.md, "Samplers"), for a video of L frames:
 
@@ -55,18 +54,14 @@ class FrameSampler(abc.ABC):
     def sample(
         self, num_frames: Sequence[int], frames_per_video: int, rng: np.random.Generator
     ) -> np.ndarray:
-        """int64 (len(num_frames), T'); T' = ``batch_num_frames(...)``; distinct indices in
+        """int64 (len(num_frames), T'); T' = min(T, shortest video); distinct indices in
         each row, sorted except where the sampler says otherwise ("goal")."""
         if frames_per_video < 1:
             raise XirlError(f"frames per video must be >= 1, got {frames_per_video}")
         if min(num_frames) < 1:
             raise XirlError(f"every video needs a frame, got frame counts {list(num_frames)}")
-        t = self.batch_num_frames(num_frames, frames_per_video)
+        t = min(frames_per_video, int(min(num_frames)))  # T': the shortest video's, if fewer
         return np.stack([self._sample(int(n), t, rng) for n in num_frames]).astype(np.int64)
-
-    def batch_num_frames(self, num_frames: Sequence[int], frames_per_video: int) -> int:
-        """T' for the batch: T, or the shortest video's frame count when smaller."""
-        return min(frames_per_video, int(min(num_frames)))
 
     @abc.abstractmethod
     def _sample(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:

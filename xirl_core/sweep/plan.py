@@ -60,7 +60,6 @@ from xmagical import PHYSICS_VERSION
 
 PLAN_FILE = "sweep.json"
 PLAN_FORMAT = 1
-STATUSES = ("done", "partial", "todo")
 
 
 @dataclass(frozen=True)

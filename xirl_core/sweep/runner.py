@@ -72,10 +72,6 @@ class SweepResult:
             row[outcome] = row.get(outcome, 0) + 1
         return out
 
-    def executed(self) -> list[Cell]:
-        """The cells this run started (done or failed)."""
-        return [c for c in self.plan if self.outcomes.get(c.id) in ("done", "failed")]
-
 
 def run_sweep(
     plan: Plan,
