@@ -17,6 +17,7 @@ import pytest
 import torch
 import yaml
 
+from xirl_core.config.rl import RLConfig
 from xirl_core.data import frames as codec
 
 COLOURS = {"longstick": (220, 40, 40), "gripper": (40, 200, 60), "shortstick": (40, 60, 220)}
@@ -85,6 +86,26 @@ def wait_for(predicate, seconds: float) -> bool:
             return True
         time.sleep(0.2)
     return False
+
+
+def tiny_rl_config(**overrides) -> RLConfig:
+    """An RL run small enough for a test: ~300 transitions of longstick on 4 envs, tiny
+    networks, 25-step episodes (several ends per env); ``overrides`` replace fields."""
+    fields = dict(
+        embodiment="longstick",
+        steps=300,
+        seed_steps=100,
+        num_envs=4,
+        max_episode_steps=25,
+        eval_every=200,
+        eval_episodes=2,
+        log_every=100,
+        checkpoint_every=200,
+        device="cpu",
+        sac={"hidden_sizes": [16, 16], "batch_size": 16},
+    )
+    fields.update(overrides)
+    return RLConfig(**fields)
 
 
 def tiny_pretrain_args(image_size: int, *extra: str) -> list[str]:

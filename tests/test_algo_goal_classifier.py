@@ -98,11 +98,11 @@ def test_embed_goal_command_says_what_it_wrote(classifier_run):
 def test_sac_trains_on_the_goal_classifier_reward(classifier_run, tmp_path):
     """The reference's goal-classifier buffer could not run (docs/design/rl.md); ours takes
     it like any learned reward, every transition rewarded with a probability."""
-    from test_rl_train import tiny
+    from conftest import tiny_rl_config
 
     from xirl_core.rl import read_metrics, train_sac
 
-    config = tiny(reward="learned", reward_run=str(classifier_run), embodiment="gripper")
+    config = tiny_rl_config(reward="learned", reward_run=str(classifier_run), embodiment="gripper")
     out = train_sac(config, tmp_path / "rl")
     records = read_metrics(out / "metrics.jsonl")
     train = [r for r in records if "train/updates" in r]

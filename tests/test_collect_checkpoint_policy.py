@@ -17,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from conftest import tiny_rl_config
 from pydantic import ValidationError
 from typer.testing import CliRunner
 
@@ -36,20 +37,14 @@ SOLVE_AT = 4  # the step at which SolveOnEvenSeeds solves the task
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory) -> Path:
-    config = RLConfig(
-        embodiment="longstick",
+    config = tiny_rl_config(
         steps=200,
-        seed_steps=100,
-        num_envs=4,
         max_episode_steps=20,
         eval_every=200,
         eval_episodes=1,
         eval_videos=0,
         log_every=200,
-        checkpoint_every=200,
         frame_stack=FRAME_STACK,
-        device="cpu",
-        sac={"hidden_sizes": [16, 16], "batch_size": 16},
     )
     return train_sac(config, tmp_path_factory.mktemp("sac") / "run")
 

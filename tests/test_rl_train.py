@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 import torch
+from conftest import tiny_rl_config
 from test_rl_fakes import PositionRedReward
 
 from xirl_core.config.rl import RLConfig
@@ -16,30 +17,13 @@ from xirl_core.rl import REWARDS, read_metrics, train_sac
 from xirl_core.rl.checkpoint import load_checkpoint
 
 
-def tiny(**overrides) -> RLConfig:
-    """~300 transitions, tiny networks, short episodes (several ends per env)."""
-    fields = dict(
-        embodiment="longstick",
-        steps=300,
-        seed_steps=100,
-        num_envs=4,
-        max_episode_steps=25,
-        eval_every=200,
-        eval_episodes=2,
-        log_every=100,
-        checkpoint_every=200,
-        device="cpu",
-        sac={"hidden_sizes": [16, 16], "batch_size": 16},
-    )
-    fields.update(overrides)
-    return RLConfig(**fields)
-
-
 @pytest.mark.parametrize("kind", sorted(REWARDS))
 def test_smoke_every_reward_kind_writes_the_run_folder(tmp_path, kind):
     model = PositionRedReward(render_size=16) if kind.startswith("learned") else None
     logged = []
-    out = train_sac(tiny(reward=kind), tmp_path / "run", reward_model=model, on_log=logged.append)
+    out = train_sac(
+        tiny_rl_config(reward=kind), tmp_path / "run", reward_model=model, on_log=logged.append
+    )
     assert {p.name for p in out.iterdir()} == {
         "config.yaml",
         "metadata.json",
@@ -47,7 +31,7 @@ def test_smoke_every_reward_kind_writes_the_run_folder(tmp_path, kind):
         "checkpoints",
         "videos",  # eval_videos (default 2) per evaluation
     }
-    assert RLConfig.load_yaml(out / "config.yaml") == tiny(reward=kind)
+    assert RLConfig.load_yaml(out / "config.yaml") == tiny_rl_config(reward=kind)
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["finished"] is True and meta["env_steps"] == 300 and meta["obs_dim"] == 48
     records = read_metrics(out / "metrics.jsonl")
@@ -70,12 +54,12 @@ def test_smoke_every_reward_kind_writes_the_run_folder(tmp_path, kind):
 
 def test_resume_continues_the_step_count_without_duplicating_metrics(tmp_path):
     out = tmp_path / "run"
-    train_sac(tiny(steps=200, reward="debris_height"), out)
+    train_sac(tiny_rl_config(steps=200, reward="debris_height"), out)
     first = read_metrics(out / "metrics.jsonl")
     # A crash after a line was written but before its checkpoint: the line must go.
     with open(out / "metrics.jsonl", "a") as f:
         f.write(json.dumps({"step": 300, "train/updates": -1}) + "\n")
-    train_sac(tiny(steps=400, reward="debris_height"), out)
+    train_sac(tiny_rl_config(steps=400, reward="debris_height"), out)
     records = read_metrics(out / "metrics.jsonl")
     assert records[: len(first)] == first
     train = [r for r in records if "train/updates" in r]
@@ -90,20 +74,20 @@ def test_resume_continues_the_step_count_without_duplicating_metrics(tmp_path):
     wall = [r["wall_time"] for r in records]
     assert wall == sorted(wall)  # training time adds up over sessions
     # Called again when finished: nothing new is written.
-    train_sac(tiny(steps=400, reward="debris_height"), out)
+    train_sac(tiny_rl_config(steps=400, reward="debris_height"), out)
     assert read_metrics(out / "metrics.jsonl") == records
 
 
 def test_steps_that_are_no_multiple_of_num_envs_stop_exactly_there(tmp_path):
     out = tmp_path / "run"
-    train_sac(tiny(steps=103, num_envs=4, seed_steps=48, eval_every=100), out)
+    train_sac(tiny_rl_config(steps=103, num_envs=4, seed_steps=48, eval_every=100), out)
     state, buffer = load_checkpoint(out / "checkpoints")
     assert state["progress"]["env_steps"] == 103 and buffer.added == buffer.size == 103
     assert state["agent"]["updates"] == 103 - 48  # one per kept transition
     records = read_metrics(out / "metrics.jsonl")
     assert [r["step"] for r in records if "eval/success" in r] == [100, 103]
     # Resumed with more: on from 103, the last step partial again.
-    train_sac(tiny(steps=110, num_envs=4, seed_steps=48, eval_every=100), out)
+    train_sac(tiny_rl_config(steps=110, num_envs=4, seed_steps=48, eval_every=100), out)
     state, buffer = load_checkpoint(out / "checkpoints")
     assert state["progress"]["env_steps"] == 110 and buffer.added == 110
     assert json.loads((out / "metadata.json").read_text())["env_steps"] == 110
@@ -111,10 +95,10 @@ def test_steps_that_are_no_multiple_of_num_envs_stop_exactly_there(tmp_path):
 
 def test_resume_refuses_other_settings_and_foreign_folders(tmp_path):
     out = tmp_path / "run"
-    train_sac(tiny(steps=100, reward="env", eval_every=100), out)
+    train_sac(tiny_rl_config(steps=100, reward="env", eval_every=100), out)
     with pytest.raises(XirlError, match=r"other settings \(sac\.lr: 0\.0003 -> 0\.001\)"):
         train_sac(
-            tiny(
+            tiny_rl_config(
                 steps=100,
                 reward="env",
                 sac={"hidden_sizes": [16, 16], "batch_size": 16, "lr": 1e-3},
@@ -124,16 +108,20 @@ def test_resume_refuses_other_settings_and_foreign_folders(tmp_path):
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")
     with pytest.raises(XirlError, match="not empty and holds no config.yaml"):
-        train_sac(tiny(steps=100), tmp_path / "other")
+        train_sac(tiny_rl_config(steps=100), tmp_path / "other")
 
 
 def test_learned_kind_without_a_model_fails_before_training(tmp_path):
     with pytest.raises(XirlError, match="needs a reward model: pass reward_model= or set"):
-        train_sac(tiny(reward="learned"), tmp_path / "run")
+        train_sac(tiny_rl_config(reward="learned"), tmp_path / "run")
 
 
 def test_same_seed_same_run(tmp_path):
-    a = read_metrics(train_sac(tiny(steps=200, reward="env"), tmp_path / "a") / "metrics.jsonl")
-    b = read_metrics(train_sac(tiny(steps=200, reward="env"), tmp_path / "b") / "metrics.jsonl")
+    a = read_metrics(
+        train_sac(tiny_rl_config(steps=200, reward="env"), tmp_path / "a") / "metrics.jsonl"
+    )
+    b = read_metrics(
+        train_sac(tiny_rl_config(steps=200, reward="env"), tmp_path / "b") / "metrics.jsonl"
+    )
     strip = [{k: v for k, v in r.items() if k != "wall_time"} for r in a]
     assert strip == [{k: v for k, v in r.items() if k != "wall_time"} for r in b]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+from conftest import tiny_rl_config
 
 from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig
 from xirl_core.io import TEMP_PREFIX
@@ -19,10 +20,8 @@ EPISODE = 12  # steps of an evaluation episode in these tests
 def tiny(**overrides) -> RLConfig:
     """120 transitions, two evaluations (60, 120), tiny networks, 12-step episodes."""
     fields = dict(
-        embodiment="longstick",
         steps=120,
         seed_steps=80,
-        num_envs=4,
         max_episode_steps=EPISODE,
         eval_every=60,
         eval_episodes=3,
@@ -30,11 +29,9 @@ def tiny(**overrides) -> RLConfig:
         video_size=32,
         log_every=60,
         checkpoint_every=120,
-        device="cpu",
         sac={"hidden_sizes": [8, 8], "batch_size": 8},
     )
-    fields.update(overrides)
-    return RLConfig(**fields)
+    return tiny_rl_config(**{**fields, **overrides})
 
 
 def frame_count(path) -> int:

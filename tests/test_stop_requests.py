@@ -9,8 +9,8 @@ import signal
 
 import pytest
 import torch
+from conftest import tiny_rl_config
 from test_pretrain import tiny_config
-from test_rl_train import tiny
 
 from xirl_cli.runs import terminate_as_interrupt
 from xirl_core.rl import read_metrics, train_sac
@@ -76,7 +76,7 @@ def test_an_interrupted_pretraining_saves_its_iteration_and_resumes_exactly(tiny
 
 
 def test_an_interrupted_rl_run_checkpoints_the_step_it_stopped_at(tmp_path):
-    config = tiny(steps=400, reward="env", checkpoint_every=200)
+    config = tiny_rl_config(steps=400, reward="env", checkpoint_every=200)
 
     def sigterm_at_300(record):
         if record["step"] == 300 and "train/updates" in record:
