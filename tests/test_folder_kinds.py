@@ -7,12 +7,11 @@ a dataset into a run folder or among the user's files."""
 from __future__ import annotations
 
 import pytest
-from conftest import TINY_GRID
+from conftest import TINY_GRID, tiny_rl_config
 from test_pretrain import tiny_config  # noqa: E402 (tests share the tiny config)
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
-from xirl_core.config.rl import RLConfig
 from xirl_core.folder_kinds import DATASET, PRETRAINING_RUN, RL_RUN, SWEEP, folder_kind
 from xirl_core.rl import train_sac
 from xirl_core.sweep import build_plan, load_grid
@@ -28,16 +27,13 @@ def folders(tiny_dataset, tmp_path_factory):
     """One folder of each kind, and one of the user's files."""
     root = tmp_path_factory.mktemp("kinds")
     pre = write_untrained_run(tiny_config(tiny_dataset), root / "pre")
-    rl = RLConfig(
-        embodiment="longstick",
+    rl = tiny_rl_config(
         steps=8,
         seed_steps=8,
-        num_envs=4,
         max_episode_steps=4,
         eval_every=8,
         eval_episodes=1,
         eval_videos=0,
-        device="cpu",
         sac={"hidden_sizes": [8], "batch_size": 4},
     )
     train_sac(rl, root / "rl")
