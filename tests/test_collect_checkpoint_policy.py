@@ -160,6 +160,7 @@ def test_kept_demos_record_the_actors_actions(tmp_path, run, monkeypatch):
     assert settings["policy"] == cfg.policy and len(settings["policy_sha256"]) == 64
 
 
+@pytest.mark.slow  # a worker pool replaying the policy
 def test_outcome_matches_the_policy_with_two_workers(tmp_path, run):
     """Real envs, worker processes: kept and failed demos are what the policy achieves
     (each attempt replayed in the RL env), written the same as by one process."""

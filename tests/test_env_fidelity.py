@@ -377,6 +377,7 @@ def test_longstick_straight_up_on_testlayout_30_episodes():
     assert 0.80 <= mean <= 1.0, mean
 
 
+@pytest.mark.slow  # statistics of 300 episodes
 def test_longstick_straight_up_on_testlayout_300_episodes():
     # Measured 0.878 over seeds 0..299. Within ~1 sd of a 30-episode mean of the
     # original's 0.92; a drift beyond this band would mean the physics changed.

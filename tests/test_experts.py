@@ -22,6 +22,7 @@ def runs() -> dict[str, list[dict]]:
     return {e: [rollout(e, s) for s in range(SEEDS)] for e in xmagical.EMBODIMENT_NAMES}
 
 
+@pytest.mark.slow  # statistics of 200 rollouts per body (the runs fixture)
 @pytest.mark.parametrize("embodiment", xmagical.EMBODIMENT_NAMES)
 def test_expert_solves_testlayout_95_percent(runs, embodiment):
     rate = np.mean([r["length"] is not None for r in runs[embodiment]])
@@ -32,6 +33,7 @@ def _lengths(runs, embodiment) -> np.ndarray:
     return np.array([r["length"] for r in runs[embodiment] if r["length"] is not None])
 
 
+@pytest.mark.slow
 def test_lengths_keep_the_papers_order_and_spread(runs):
     means = {e: _lengths(runs, e).mean() for e in runs}
     assert min(means, key=means.get) == "longstick", means
@@ -41,6 +43,7 @@ def test_lengths_keep_the_papers_order_and_spread(runs):
         assert lengths.std() >= 0.25 * lengths.mean(), (e, lengths.mean(), lengths.std())
 
 
+@pytest.mark.slow
 def test_longstick_sweeps_debris_in_together(runs):
     def together(r):
         steps = sorted(t for t in r["entered"] if t is not None)
@@ -50,6 +53,7 @@ def test_longstick_sweeps_debris_in_together(runs):
     assert share > 0.5, share
 
 
+@pytest.mark.slow
 def test_sticks_push_one_or_two_at_a_time(runs):
     for e in ("shortstick", "mediumstick"):
         all_three = [
@@ -58,6 +62,7 @@ def test_sticks_push_one_or_two_at_a_time(runs):
         assert np.mean(all_three) < 0.1, e
 
 
+@pytest.mark.slow
 def test_gripper_carries_blocks_with_closed_fingers(runs):
     moving = sum(r["moving"] for r in runs["gripper"])
     closed = sum(r["moving_closed"] for r in runs["gripper"])

@@ -7,6 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # the whole experiment end to end: the longest test
+
 SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "first_light.py"
 
 

@@ -11,9 +11,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from conftest import alive, children_of, long_pretraining_grid, wait_for
 
 from xirl_core.sweep import build_plan, load_grid
+
+pytestmark = pytest.mark.slow  # real drivers and workers killed and waited for
 
 XIRL = [sys.executable, "-c", "from xirl_cli.main import run; run()"]
 

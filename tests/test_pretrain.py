@@ -179,6 +179,7 @@ pretrain(config, Path(sys.argv[2]), on_log=lambda record: time.sleep(0.3))
 """
 
 
+@pytest.mark.slow  # a pretraining killed and resumed, against an uninterrupted one
 def test_a_killed_run_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_path):
     config = tiny_config(tiny_dataset, max_iters=12, log_every=1, checkpoint_every=2)
     config_file = tmp_path / "config.yaml"

@@ -248,6 +248,7 @@ def learn_bandit(precision: str, updates: int = 150, seed: int = 0) -> float:
     return float(np.square(agent.act(test, deterministic=True) - best).sum(1).mean())
 
 
+@pytest.mark.slow  # two learning runs compared
 @pytest.mark.usefixtures("one_thread")
 def test_bf16_learns_a_bandit_as_fp32_does():
     fp32, bf16 = learn_bandit("fp32"), learn_bandit("bf16")

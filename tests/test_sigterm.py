@@ -9,12 +9,15 @@ import signal
 import subprocess
 import sys
 
+import pytest
 from conftest import alive, children_of, long_pretraining_grid, tiny_pretrain_args, wait_for
 
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.sweep import build_plan, load_grid
 
 XIRL = [sys.executable, "-c", "from xirl_cli.main import run; run()"]
+
+pytestmark = pytest.mark.slow  # real commands signalled and waited for
 
 
 def test_sigterm_stops_the_driver_and_its_running_cell(tmp_path):

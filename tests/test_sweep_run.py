@@ -18,6 +18,8 @@ from xirl_core.io import read_jsonl
 from xirl_core.sweep import build_plan, load_grid, read_plan
 from xirl_core.train import pretrain
 
+pytestmark = pytest.mark.slow  # whole sweeps of the tiny grid, locally and on Ray
+
 TINY = Path(__file__).resolve().parent / "grids" / "tiny.yaml"
 TIMING_KEYS = {"time_s", "train/s_per_iter", "train/data_share", "wall_time"}
 

@@ -11,11 +11,14 @@ import threading
 import time
 from pathlib import Path
 
+import pytest
 from conftest import wait_for
 
 from xirl_core.stop_requests import stop_requests
 from xirl_core.sweep.backends import LocalBackend
 from xirl_core.sweep.grid import Resources
+
+pytestmark = pytest.mark.slow  # worker processes stopped mid-cell and waited for
 
 ONE_CPU = Resources(cpus=1)
 
