@@ -1,4 +1,4 @@
-# The baselines against TCC on the two bodies of docs/results.md (issue 8): held-out
+# The baselines against TCC on the two bodies of docs/results.md: held-out
 # longstick and mediumstick, the cpu presets, 3 seeds. It is the first part of
 # cpu-full.yaml (same settings, same cell IDs): run both into one folder.
 #
