@@ -1,4 +1,4 @@
-"""Does `xirl pretrain --preset cpu` learn a cross-body progress embedding? (issue 5)
+"""Does `xirl pretrain --preset cpu` learn a cross-body progress embedding?
 
 For each held-out embodiment: pretrain with the cpu preset on the other three, and
 write the untrained control (same encoder, same seed, no training); both are scored on
@@ -19,13 +19,14 @@ import argparse
 import json
 from pathlib import Path
 
+import xmagical
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.io import atomic_write_bytes
 from xirl_core.train import pretrain, write_untrained_run
 from xirl_core.train import run_folder as rf
 
-EMBODIMENTS = ("gripper", "shortstick", "mediumstick", "longstick")
+EMBODIMENTS = xmagical.EMBODIMENT_NAMES
 EVAL_VIDEOS = 20
 
 

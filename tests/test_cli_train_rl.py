@@ -77,7 +77,7 @@ def test_learned_reward_defaults_to_the_pretraining_runs_folder(tcc_run, monkeyp
     assert read_metrics(tcc_run / "runs/rl/xirl-longstick-s0/metrics.jsonl")[-1]["step"] == 96
 
 
-def test_paper_preset_takes_the_spec_steps():
+def test_paper_preset_takes_the_papers_steps():
     from xirl_cli.commands.train_rl import resolve_config
 
     config = resolve_config("mediumstick", "env", None, None, None, None, "paper", None, [],

@@ -4,21 +4,20 @@ Two steps, each drawing from a numpy ``Generator`` the trainer seeds from the co
 (and checkpoints, so a resumed run draws the same batches as an uninterrupted one):
 
 - ``sample_videos``: B distinct videos uniformly at random from the whole pool, so
-  one batch mixes the training embodiments (spec: Sampling, "mixed in one batch");
+  one batch mixes the training embodiments (docs/design/method.md, "Sampling");
 - a frame sampler of ``FRAME_SAMPLERS`` (the algorithm names which): indices
   ``(B, T)`` into those videos.
 
-Short videos: the TCC loss needs the same T for every video of a batch, and the spec's
+Short videos: the TCC loss needs the same T for every video of a batch, and the
 "uniform" sampler takes T *distinct* frames. We keep both: a batch whose shortest video
 has fewer than T frames uses T' = that video's frame count for all its videos, so the
 short video contributes all its frames and every index stays distinct. Sampling with
 replacement instead would put duplicate frames in a video, which gives the soft
 nearest neighbour extra weight on them and two rows with one frame but different
 classification labels. (The reference returned ``range(T)`` for a short video: indices
-past its end.) Which rule applies is ``FrameSampler.batch_num_frames``, a method a
-sampler may override.
+past its end.) ``FrameSampler.sample`` applies that rule for every sampler.
 
-The samplers (``FRAME_SAMPLERS``; spec: Baselines), for a video of L frames:
+The samplers (``FRAME_SAMPLERS``; docs/design/baselines.md, "Samplers"), for a video of L frames:
 
 - ``uniform`` (TCC, SimCLR): T' sorted distinct frames, uniformly at random;
 - ``window`` (TCN): one contiguous window start .. start + T' - 1, start uniform;
@@ -55,18 +54,14 @@ class FrameSampler(abc.ABC):
     def sample(
         self, num_frames: Sequence[int], frames_per_video: int, rng: np.random.Generator
     ) -> np.ndarray:
-        """int64 (len(num_frames), T'); T' = ``batch_num_frames(...)``; distinct indices in
+        """int64 (len(num_frames), T'); T' = min(T, shortest video); distinct indices in
         each row, sorted except where the sampler says otherwise ("goal")."""
         if frames_per_video < 1:
             raise XirlError(f"frames per video must be >= 1, got {frames_per_video}")
         if min(num_frames) < 1:
             raise XirlError(f"every video needs a frame, got frame counts {list(num_frames)}")
-        t = self.batch_num_frames(num_frames, frames_per_video)
+        t = min(frames_per_video, int(min(num_frames)))  # T': the shortest video's, if fewer
         return np.stack([self._sample(int(n), t, rng) for n in num_frames]).astype(np.int64)
-
-    def batch_num_frames(self, num_frames: Sequence[int], frames_per_video: int) -> int:
-        """T' for the batch: T, or the shortest video's frame count when smaller."""
-        return min(frames_per_video, int(min(num_frames)))
 
     @abc.abstractmethod
     def _sample(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:
@@ -74,7 +69,7 @@ class FrameSampler(abc.ABC):
 
 
 class UniformFrameSampler(FrameSampler):
-    """T sorted distinct frames drawn uniformly (spec: TCC frame sampler "uniform")."""
+    """T sorted distinct frames drawn uniformly (TCC's sampler, docs/design/method.md)."""
 
     def _sample(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:
         return np.sort(rng.choice(num_frames, size=t, replace=False))
@@ -99,8 +94,8 @@ class StridedFrameSampler(FrameSampler):
         return np.round(np.linspace(0, num_frames - 1, t)).astype(np.int64)
 
 
-# The goal frame is one of a video's last GOAL_FRAMES frames (spec: Baselines, goal
-# classifier, the reference's rule; the paper's text says the last frame only).
+# The goal frame is one of a video's last GOAL_FRAMES frames (the reference's rule,
+# docs/design/baselines.md; the paper's text says the last frame only).
 GOAL_FRAMES = 5
 
 

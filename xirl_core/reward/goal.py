@@ -1,12 +1,13 @@
 """``embed_goal``: what a run's reward needs, from its training videos.
 
-Spec: Pipeline, step 3. The first and last frames of every training video (train
-split, the run's training embodiments) go through ``preprocess_frames`` without
-augmentation (the reference used augmented frames here: spec FIX) and the run's
-encoder; the run's reward kind (``Algorithm.reward_kind``, ``REWARD_KINDS``) makes its
-files from them: for the distance-to-goal reward, g = mean phi(last frame) in
-``goal.npy`` and distance_scale = 1 / mean ||phi(first frame) - g||_2; the goal
-classifier needs nothing embedded and only records its probabilities on those frames.
+Step 3 of the pipeline (docs/design/method.md). The first and last frames of every
+training video (train split, the run's training embodiments) go through
+``preprocess_frames`` without augmentation (the reference used augmented frames here, a
+defect we correct) and the run's encoder; the run's reward kind
+(``Algorithm.reward_kind``, ``REWARD_KINDS``) makes its files from them: for the
+distance-to-goal reward, g = mean phi(last frame) in ``goal.npy`` and
+distance_scale = 1 / mean ||phi(first frame) - g||_2; the goal classifier needs nothing
+embedded and only records its probabilities on those frames.
 
 Writes ``reward.json`` (the kind, its settings, the render size, and the checkpoint it
 was made from with its sha256) into the run folder; ``load_reward`` refuses a run
@@ -28,9 +29,9 @@ from xirl_core.data.dataset import VideoRecord, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.errors import DatasetError, RewardError
 from xirl_core.folder_lock import check_unlocked
-from xirl_core.io import atomic_write_json
+from xirl_core.io import atomic_write_json, file_sha256
 from xirl_core.preprocess import resize_frames
-from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION, file_sha256
+from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION
 from xirl_core.reward.model import REWARD_KINDS
 from xirl_core.train import run_folder as rf
 
