@@ -246,7 +246,7 @@ PAPER_STEPS: dict[str, int] = {
 # doubles the env steps per second and still learns; 2000 random steps fill the buffer
 # enough; 20 evaluation episodes keep the curves' noise below the seeds'.
 CPU_OVERRIDES: dict[str, Any] = {"updates_per_step": 0.5, "seed_steps": 2000, "eval_episodes": 20}
-# The paper preset's: the spec's 50 evaluation episodes.
+# The paper preset's: the reference's 50 evaluation episodes (docs/design/rl.md).
 PAPER_OVERRIDES: dict[str, Any] = {"eval_episodes": 50}
 
 
