@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import pytest
 import typer.main
+from test_cli_reference import command_paths
 from typer.testing import CliRunner
 
 from xirl_cli import reference
@@ -16,7 +17,7 @@ from xirl_cli.options import DEFAULT_MARK, DEVICE_HELP
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.config.rl import PAPER_STEPS, RLConfig, rl_preset_layer
 
-PATHS = [p.split()[1:] for p in reference.command_paths(app) if p != "xirl"]
+PATHS = [p.split()[1:] for p in command_paths(app) if p != "xirl"]
 
 
 def options_of(path: list[str]) -> dict[str, object]:

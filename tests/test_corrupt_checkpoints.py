@@ -10,8 +10,8 @@ import shutil
 import numpy as np
 import pytest
 import torch
+from conftest import tiny_rl_config as tiny
 from test_pretrain import tiny_config
-from test_rl_train import tiny
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
