@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
+import torch
 from test_pretrain import tiny_config  # noqa: E402 (tests share the tiny config)
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.evaluation.encoder_report import evaluate_encoder
+from xirl_core.reward.model import MIN_SEPARATION
 from xirl_core.train import pretrain
 
 
@@ -77,3 +80,72 @@ def test_errors_are_one_line(trained, args, message):
     assert result.exit_code == 1, result.output
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and message in errors[0]
+
+
+@pytest.fixture
+def collapsed(tiny_dataset, tmp_path):
+    """A run whose encoder maps every frame to about one point: its head's weights are
+    1e-6 of what they were, so every embedding is the head's bias give or take 1e-7
+    (how a collapsed run ends: its weights decayed to ~0 before its bias did)."""
+    from xirl_core.train import run_folder as rf
+
+    run = pretrain(tiny_config(tiny_dataset, max_iters=1), tmp_path / "collapsed")
+    path = rf.model_checkpoint(run)
+    state = torch.load(path, weights_only=True)
+    state["model"]["head.weight"].mul_(1e-6)
+    torch.save(state, path)
+    return run
+
+
+def one_error(result) -> str:
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert result.exit_code == 1 and len(errors) == 1, result.output
+    return errors[0]
+
+
+def test_embed_goal_refuses_an_encoder_that_learned_nothing_unless_forced(collapsed):
+    error = one_error(invoke("embed-goal", str(collapsed)))
+    assert "does not separate first from last frames" in error
+    assert f"xirl embed-goal --force {collapsed}" in error
+    assert not (collapsed / "reward.json").exists() and not (collapsed / "goal.npy").exists()
+    result = invoke("embed-goal", "--force", str(collapsed))
+    assert result.exit_code == 0, result.output
+    info = json.loads((collapsed / "reward.json").read_text())
+    assert info["forced"] and info["first_frame_separation"] < MIN_SEPARATION
+    # forced once, the reward is the user's choice: eval-alignment takes it
+    assert invoke("eval-alignment", str(collapsed), "--rollouts", "0").exit_code == 0
+
+
+def test_a_trained_encoders_reward_records_its_separation(trained):
+    assert invoke("embed-goal", str(trained)).exit_code == 0
+    info = json.loads((trained / "reward.json").read_text())
+    goal = np.load(trained / "goal.npy")
+    separation = info["mean_first_frame_distance"] / np.linalg.norm(goal)
+    assert info["first_frame_separation"] == pytest.approx(separation)
+    assert separation > MIN_SEPARATION and "forced" not in info
+
+
+@pytest.mark.parametrize("recorded", [True, False])
+def test_a_reward_of_an_encoder_that_learned_nothing_is_refused_before_any_work(
+    collapsed, recorded, monkeypatch
+):
+    """As embed-goal wrote it before it checked (``recorded`` False: no separation in
+    reward.json, so it comes from goal.npy), without --force: eval-alignment and
+    train-rl refuse it with embed-goal's line, before embedding or training anything."""
+    assert invoke("embed-goal", "--force", str(collapsed)).exit_code == 0
+    path = collapsed / "reward.json"
+    info = json.loads(path.read_text())
+    del info["forced"]
+    if not recorded:
+        del info["first_frame_separation"]
+    path.write_text(json.dumps(info))
+    import xirl_core.evaluation.encoder_report as report
+
+    monkeypatch.setattr(report, "_embed", lambda *a: pytest.fail("embedded frames"))
+    refused = one_error(invoke("eval-alignment", str(collapsed), "--rollouts", "0"))
+    assert "does not separate first from last frames" in refused
+    assert f"xirl embed-goal --force {collapsed}" in refused
+    rl_args = ["--embodiment", "gripper", "--reward", "tcc", "--pretrained", str(collapsed)]
+    rl = one_error(invoke("train-rl", *rl_args, "--out", str(collapsed.parent / "rl")))
+    assert rl == refused
+    assert not (collapsed.parent / "rl").exists()

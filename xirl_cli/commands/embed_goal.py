@@ -24,19 +24,29 @@ def embed_goal(
         ),
     ] = None,
     device: Annotated[str, typer.Option(help="auto, cpu or cuda.")] = "cpu",
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Write the reward even when the encoder does not separate first from "
+            "last frames (a run that learned nothing).",
+        ),
+    ] = False,
 ) -> None:
     """Make a run's reward: writes reward.json (and goal.npy for a distance reward).
 
     A distance-to-goal reward (every algorithm but the goal classifier): the goal is the
     mean embedding of the training videos' last frames, the scale 1 / the mean distance
-    of their first frames to it. A goal classifier's reward is its goal probability.
+    of their first frames to it; refused when that distance is ~0 against the goal's
+    norm (an encoder that learned nothing) unless --force. A goal classifier's reward
+    is its goal probability.
     """
     with user_errors():
         from xirl_core.devices import resolve_device
         from xirl_core.reward import describe_reward
         from xirl_core.reward import embed_goal as embed
 
-        info = embed(run_dir, data, distance=distance, device=resolve_device(device))
+        info = embed(run_dir, data, distance=distance, device=resolve_device(device), force=force)
     typer.echo(
         f"goal of {run_dir}: {info['num_videos']} training videos of "
         f"{', '.join(info['embodiments'])}; {describe_reward(info)}; render frames at "

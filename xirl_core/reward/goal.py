@@ -5,8 +5,10 @@ split, the run's training embodiments) go through ``preprocess_frames`` without
 augmentation (the reference used augmented frames here: spec FIX) and the run's
 encoder; the run's reward kind (``Algorithm.reward_kind``, ``REWARD_KINDS``) makes its
 files from them: for the distance-to-goal reward, g = mean phi(last frame) in
-``goal.npy`` and distance_scale = 1 / mean ||phi(first frame) - g||_2; the goal
-classifier needs nothing embedded and only records its probabilities on those frames.
+``goal.npy`` and distance_scale = 1 / mean ||phi(first frame) - g||_2, refused when
+that mean is ~0 against ||g|| (a collapsed encoder: the scale would only blow up
+rounding noise) unless forced; the goal classifier needs nothing embedded and only
+records its probabilities on those frames.
 
 Writes ``reward.json`` (the kind, its settings, the render size, and the checkpoint it
 was made from with its sha256) into the run folder; ``load_reward`` refuses a run
@@ -43,11 +45,13 @@ def embed_goal(
     distance: str | None = None,
     device: str | torch.device = "cpu",
     batch_size: int = 256,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Embed the goal of ``run_dir``; returns what it wrote to ``reward.json``.
 
     ``data_root`` defaults to the dataset the run was trained on (its metadata);
-    ``distance`` (distance-to-goal rewards only) defaults to ``l2``.
+    ``distance`` (distance-to-goal rewards only) defaults to ``l2``. A run whose encoder
+    does not separate first from last frames is refused (RewardError) unless ``force``.
     """
     run = Path(run_dir)
     check_unlocked(run, "pretrain")
@@ -63,7 +67,7 @@ def embed_goal(
         raise RewardError(f"{run} has no checkpoint yet: train it with `xirl pretrain`")
     embedder = rf.load_embedder(run, device, checkpoint)
     pairs = np.stack([_first_and_last(r, embedder.image_size) for r in records])
-    own = kind.embed(run, embedder, pairs, distance, batch_size)
+    own = kind.embed(run, embedder, pairs, distance, batch_size, force)
     info = {
         "version": REWARD_VERSION,
         "kind": kind.name,

@@ -15,13 +15,17 @@ Reward kinds (``REWARD_KINDS``; an algorithm names its own, ``Algorithm.reward_k
 
 ``load_reward(run)`` reads what ``embed_goal`` wrote, checks that the checkpoint is
 still the one it was made from, and builds the kind's model. Each kind also makes its
-files (``RewardKind.embed``) and says in one line what it wrote (``summary``).
+files (``RewardKind.embed``), says in one line what it wrote (``summary``) and refuses
+a reward it cannot be (``RewardKind.check``, run by ``check_reward`` before any work):
+a distance to the goal of an encoder that maps every frame to one point (a collapsed
+embedding, docs/pretrain.md) is rounding noise times a huge scale.
 """
 
 from __future__ import annotations
 
 import abc
 import json
+import math
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -36,6 +40,11 @@ from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, file_sha256
 from xirl_core.train import run_folder as rf
 
 RenderSize = int | tuple[int, int] | None
+
+# The mean first-frame distance to the goal, as a share of the goal's norm, below which
+# a distance-to-goal reward is refused: a trained encoder separates them by about its
+# own scale, a collapsed one by float rounding (docs/reward.md has measured values).
+MIN_SEPARATION = 1e-3
 
 
 class RewardModel(abc.ABC):
@@ -116,9 +125,14 @@ class RewardKind(abc.ABC):
         first_and_last: np.ndarray,
         distance: str | None,
         batch_size: int,
+        force: bool = False,
     ) -> dict[str, Any]:
         """Write the kind's files into ``run`` and return its reward.json fields, from the
-        training videos' first and last frames (uint8 (V, 2, S, S, 3))."""
+        training videos' first and last frames (uint8 (V, 2, S, S, 3)); ``force`` writes
+        a reward that ``check`` would refuse (recorded as ``forced``)."""
+
+    def check(self, run: Path, info: dict[str, Any]) -> None:  # noqa: B027 (default: none)
+        """Raise RewardError when ``info`` (reward.json) is no usable reward."""
 
     @abc.abstractmethod
     def load(
@@ -145,6 +159,7 @@ class GoalDistance(RewardKind):
         first_and_last: np.ndarray,
         distance: str | None,
         batch_size: int,
+        force: bool = False,
     ) -> dict[str, Any]:
         distance = "l2" if distance is None else distance
         if distance not in DISTANCES:
@@ -152,18 +167,36 @@ class GoalDistance(RewardKind):
         first = embedder.embed(first_and_last[:, 0], batch_size)
         goal = embedder.embed(first_and_last[:, 1], batch_size).mean(dim=0)
         mean_distance = float(DISTANCES["l2"](first, goal).mean())
+        goal_np = goal.cpu().numpy().astype(np.float32)
+        separation = first_frame_separation(mean_distance, goal_np)
+        forced = separation < MIN_SEPARATION
+        if forced and not force:
+            raise RewardError(no_separation_message(run, mean_distance, separation))
         if not mean_distance > 0.0:
             raise RewardError(
                 f"the first frames of {run}'s training videos embed onto their goal "
                 "(mean distance 0): the encoder is degenerate, no reward scale exists"
             )
-        atomic_write_bytes(run / GOAL_FILE, npy_bytes(goal.cpu().numpy().astype(np.float32)))
+        atomic_write_bytes(run / GOAL_FILE, npy_bytes(goal_np))
         return {
             "distance": distance,
             "distance_scale": 1.0 / mean_distance,
             "mean_first_frame_distance": mean_distance,
+            "first_frame_separation": separation,
+            **({"forced": True} if forced else {}),
             "goal_file": GOAL_FILE,
         }
+
+    def check(self, run: Path, info: dict[str, Any]) -> None:
+        """Refuse a goal its first frames do not move away from, unless it was forced.
+        A reward.json written before the separation was recorded gets it from goal.npy."""
+        mean_distance = float(info["mean_first_frame_distance"])
+        separation = info.get("first_frame_separation")
+        if separation is None:
+            goal = np.load(run / info.get("goal_file", GOAL_FILE), allow_pickle=False)
+            separation = first_frame_separation(mean_distance, goal)
+        if float(separation) < MIN_SEPARATION and not info.get("forced", False):
+            raise RewardError(no_separation_message(run, mean_distance, float(separation)))
 
     def load(
         self, run: Path, info: dict[str, Any], embedder: Embedder, render_size: RenderSize
@@ -192,6 +225,7 @@ class GoalProbability(RewardKind):
         first_and_last: np.ndarray,
         distance: str | None,
         batch_size: int,
+        force: bool = False,
     ) -> dict[str, Any]:
         if distance is not None:
             raise RewardError(
@@ -218,13 +252,36 @@ class GoalProbability(RewardKind):
         )
 
 
+def first_frame_separation(mean_first_frame_distance: float, goal: np.ndarray) -> float:
+    """The mean first-frame distance to the goal as a share of the goal's norm: the
+    scale-free sign that the encoder tells a video's start from its end (~0 when every
+    frame embeds to the same point, whatever that point's norm)."""
+    norm = float(np.linalg.norm(goal))
+    if norm == 0.0:
+        return math.inf if mean_first_frame_distance > 0.0 else 0.0
+    return mean_first_frame_distance / norm
+
+
+def no_separation_message(run: Path, mean_distance: float, separation: float) -> str:
+    """The one line on a reward whose first frames sit on the goal: cause and fix."""
+    return (
+        f"{run}'s encoder does not separate first from last frames (mean first-frame "
+        f"distance to the goal {mean_distance:.3g}, {separation:.2g} of the goal "
+        "embedding's norm): it learned nothing (its embedding collapsed to a point), so "
+        "its reward is noise; pretrain it again (docs/pretrain.md, 'A run that learns "
+        f"nothing'), or use it anyway with `xirl embed-goal --force {run}`"
+    )
+
+
 REWARD_KINDS: dict[str, RewardKind] = {
     kind.name: kind for kind in (GoalDistance(), GoalProbability())
 }
 
 
-def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardModel:
-    """The reward of a pretraining run whose goal ``xirl embed-goal`` has embedded."""
+def check_reward(run_dir: Path) -> tuple[RewardKind, dict[str, Any]]:
+    """The kind and reward.json of a run's reward, refused (RewardError) when missing,
+    unreadable, of an unknown kind, or no usable reward (``RewardKind.check``). Reads
+    small files only, so a command calls it before any work."""
     run = Path(run_dir)
     path = run / REWARD_FILE
     if not path.is_file():
@@ -235,8 +292,8 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
     try:
         info = json.loads(path.read_text(encoding="utf-8"))
         kind = REWARD_KINDS.get(info.get("kind", GoalDistance.name))
-        expected = info["checkpoint_sha256"]
-        checkpoint = run / info["checkpoint"]
+        if kind is not None:
+            kind.check(run, info)
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise RewardError(f"unreadable reward of {run} ({exc}); {redo}") from exc
     if kind is None:
@@ -244,6 +301,19 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
             f"unknown reward kind {info.get('kind')!r} in {path}; known: "
             f"{', '.join(REWARD_KINDS)}; {redo}"
         )
+    return kind, info
+
+
+def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardModel:
+    """The reward of a pretraining run whose goal ``xirl embed-goal`` has embedded."""
+    run = Path(run_dir)
+    kind, info = check_reward(run)
+    redo = f"redo it with `xirl embed-goal {run}`"
+    try:
+        expected = info["checkpoint_sha256"]
+        checkpoint = run / info["checkpoint"]
+    except (KeyError, TypeError) as exc:
+        raise RewardError(f"unreadable reward of {run} ({exc}); {redo}") from exc
     actual = file_sha256(checkpoint) if checkpoint.is_file() else "(missing)"
     if actual != expected:
         raise RewardError(

@@ -5,7 +5,9 @@ any other name is a representation algorithm (``xirl_core.algos.ALGORITHMS``), w
 reward is that of a pretraining run of it: ``--pretrained RUN``, or by default the run
 ``xirl pretrain --holdout EMB --algo ALGO`` writes. The run is checked here, before an
 RL run folder exists: it must be a pretraining run of that algorithm with the goal
-``xirl embed-goal`` writes, else the message says which command makes what is missing.
+``xirl embed-goal`` writes, and a usable one (``check_reward``: not the goal of an
+encoder that learned nothing), else the message says which command makes what is
+missing.
 """
 
 from __future__ import annotations
@@ -64,6 +66,7 @@ def reward_layer(
 
 def _check_run(run: Path, algo: str, embodiment: str) -> None:
     from xirl_core.reward.goal import REWARD_FILE
+    from xirl_core.reward.model import check_reward
     from xirl_core.train import run_folder as rf
 
     make = f"`xirl pretrain --holdout {embodiment} --algo {algo} --out {run}`"
@@ -82,6 +85,7 @@ def _check_run(run: Path, algo: str, embodiment: str) -> None:
         )
     if not (run / REWARD_FILE).is_file():
         raise RewardError(f"{run} has no goal embedding: run `xirl embed-goal {run}` first")
+    check_reward(run)  # a reward of an encoder that learned nothing, before any RL
 
 
 def _make_elsewhere(taken: Path, algo: str, embodiment: str) -> str:
