@@ -167,8 +167,10 @@ def pretrain(
 
 
 def print_summary(run_dir: Path, config: PretrainConfig) -> None:
-    """The last validation figures and the next command."""
+    """The last validation figures, the warning of a run that is not learning, and the
+    next command."""
     from xirl_core.train import run_folder as rf
+    from xirl_core.train.learning_check import warning_line
 
     evals = [r for r in rf.read_metrics(run_dir) if any(k.startswith("valid/") for k in r)]
     typer.echo(f"run folder: {run_dir}")
@@ -186,4 +188,7 @@ def print_summary(run_dir: Path, config: PretrainConfig) -> None:
             ]
             shown = [f"{c:.4f}" if c is not None else "-" for c in cells]
             typer.echo(f"  {emb:<12} {shown[0]:>8} {shown[1]:>7} {shown[2]:>10}{mark}")
+    verdict = rf.load_metadata(run_dir).get("learning_check")
+    if verdict and not verdict["learning"]:
+        typer.echo(warning_line(verdict["iteration"], verdict["reason"]))
     typer.echo(f"next: xirl embed-goal {run_dir}")

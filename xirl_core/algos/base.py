@@ -115,6 +115,19 @@ class Algorithm(abc.ABC):
         features = features.view(-1, t, features.shape[-1])
         return {"loss": self._loss(embs.view(-1, t, embs.shape[-1]), batch, features)}
 
+    def trivial_loss(self, batch: VideoBatch, embedding_dim: int) -> torch.Tensor | None:
+        """The loss of ``batch`` for an embedding that tells no frame from another (every
+        frame at the origin): where a run that learns nothing stays (TCC: uniform
+        matching), so validation can say when a run is still there
+        (``xirl_core.train.learning_check``). None for an algorithm whose loss also
+        needs the encoder's features (LIFS's reconstruction): it has no such value."""
+        if self.uses_features:
+            return None
+        views = 1 if batch.second_view is None else 2
+        b, t = batch.frames.shape[:2]
+        zeros = torch.zeros(views * b, t, embedding_dim, device=batch.frames.device)
+        return self._loss(zeros, batch)
+
     @abc.abstractmethod
     def _loss(
         self,

@@ -257,6 +257,14 @@ class TrainConfig(XirlConfig):
         "keep the best weights (checkpoints/best.pt, then the run's model); null: off.",
     )
 
+    learning_check_after: int | None = Field(
+        500,
+        ge=0,
+        description="From this iteration on, an evaluation whose valid/loss is still about "
+        "the trivial loss, or whose embeddings do not move within a video, marks the run as "
+        "not learning (a warning, metadata.json); null: never.",
+    )
+
     @model_validator(mode="after")
     def _early_stopping_needs_valid_loss(self) -> TrainConfig:
         if self.early_stopping_patience is not None and self.eval_batches == 0:
@@ -281,6 +289,7 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
         "train.keep_checkpoints",
         "train.eval_videos",
         "train.tensorboard",
+        "train.learning_check_after",
         "preset",
         "data.load_workers",
         "data.cache",

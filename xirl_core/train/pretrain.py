@@ -12,7 +12,10 @@ in eval mode), and a checkpoint every ``checkpoint_every`` and at the end.
 Early stopping (``train.early_stopping_patience``): after each evaluation, a new lowest
 ``valid/loss`` is written to ``checkpoints/best.pt`` (the run's model from then on);
 ``patience`` evaluations in a row without one end the training there. The count is in
-the checkpoint, so a resumed run stops where an uninterrupted one does.
+the checkpoint, so a resumed run stops where an uninterrupted one does. An evaluation
+that says the encoder is not learning (``xirl_core.train.learning_check``) is never a
+best; from ``train.learning_check_after`` on, it also gets one warning line (when the
+run turns so), and the verdict goes into metadata.json (``learning_check``).
 
 An algorithm that does not train (``Algorithm.trains`` False: ImageNet features) gets
 a run of zero iterations whose one checkpoint holds its initial weights; ImageNet
@@ -83,6 +86,7 @@ from xirl_core.train.factory import (
     initialise_encoder,
     missing_imagenet_checkpoint,
 )
+from xirl_core.train.learning_check import LearningCheck, not_learning
 from xirl_core.train.validation import Validator
 from xirl_core.versioning import code_version
 
@@ -285,6 +289,7 @@ class _Trainer:
         params = [*self.encoder.parameters(), *self.algo.modules.parameters()]
         self.optimizer = build_optimizer(params, config.optim)
         self.stopping = _EarlyStopping(config.train.early_stopping_patience)
+        self.learning = LearningCheck(config.train.learning_check_after)
         self.source: BatchSource | None = None
         self.validator: Validator | None = None
         self.iteration = 0
@@ -433,8 +438,14 @@ class _Trainer:
         """Evaluate, log, and let early stopping see the valid/loss (a new best is saved)."""
         figures = self._evaluate()
         self._log({"iter": self.iteration, **figures})
-        if self.stopping.enabled and self.stopping.update(
-            figures.get("valid/loss"), self.iteration
+        reason = not_learning(figures)
+        warning = self.learning.update(reason, self.iteration)
+        if warning is not None:
+            self.on_note(warning)
+        if (
+            self.stopping.enabled
+            and reason is None
+            and self.stopping.update(figures.get("valid/loss"), self.iteration)
         ):
             rf.save_best(
                 self.run_dir,
@@ -469,6 +480,8 @@ class _Trainer:
             state["algo_modules"] = self.algo.modules.state_dict()
         if self.stopping.enabled:
             state["early_stopping"] = self.stopping.state_dict()
+        if self.learning.checked_at is not None:
+            state["learning_check"] = self.learning.state_dict()
         if self.window.losses:  # a stop's checkpoint, or one off the logging cadence
             state["log_window"] = self.window.state_dict()
         rf.save_checkpoint(self.run_dir, state, keep=self.config.train.keep_checkpoints)
@@ -483,6 +496,8 @@ class _Trainer:
             self.elapsed = float(state["elapsed_s"])
             if self.stopping.enabled:
                 self.stopping.load_state_dict(state["early_stopping"])
+            if "learning_check" in state:
+                self.learning.load_state_dict(state["learning_check"])
             if "log_window" in state:
                 self.window = _LogWindow.from_state(state["log_window"])
         except (KeyError, RuntimeError, TypeError, ValueError) as exc:
@@ -518,6 +533,7 @@ class _Trainer:
                 "iterations": self.iteration,
                 "model_checkpoint": _relative(rf.model_checkpoint(self.run_dir), self.run_dir),
                 "stopped_early": self.stopping.stopped,
+                "learning_check": self.learning.metadata(),
                 "device": str(self.device),
                 "num_threads": torch.get_num_threads(),
                 "wall_clock_s": round(self.elapsed, 3),

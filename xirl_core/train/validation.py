@@ -9,6 +9,12 @@ Two figures per embodiment, the held-out one included (it is the one that matter
   and ``valid/tau_cross/{emb}`` (its videos against every other embodiment's): does
   the embedding order frames by task progress, within a body and across bodies?
 
+And two that say whether the run learns at all (``xirl_core.train.learning_check``):
+``valid/trivial_loss``, the loss of the ``valid/loss`` batches for an embedding that
+tells no frame from another (where ``Algorithm.trivial_loss`` has one), and
+``valid/spread``, how far the embedded valid videos move around their mean, as a share
+of their norm.
+
 The batches and the videos are fixed at the start (the first ``eval_videos`` of each
 embodiment, in dataset order), so figures are comparable from one evaluation to the
 next and across resumes. The encoder (and the algorithm's own modules) are in eval
@@ -30,6 +36,7 @@ from xirl_core.data.samplers import FrameSampler
 from xirl_core.evaluation.alignment import kendall_tau
 from xirl_core.preprocess import frames_to_tensor
 from xirl_core.train.batches import fixed_batches
+from xirl_core.train.learning_check import embedding_spread
 
 EMBED_CHUNK = 256  # frames per forward pass when embedding whole videos
 
@@ -105,10 +112,15 @@ class Validator:
         out: dict[str, float] = {}
         if self.mixed and algo.trains:
             out["valid/loss"] = _mean_loss(algo, encoder, self.mixed)
+            trivial = [algo.trivial_loss(b, encoder.embedding_dim) for b in self.mixed]
+            if all(t is not None for t in trivial):
+                out["valid/trivial_loss"] = float(np.mean([t.item() for t in trivial]))
         for emb, batches in self.per_embodiment.items():
             if batches and algo.trains:
                 out[f"valid/loss/{emb}"] = _mean_loss(algo, encoder, batches)
         embs = {e: [self._embed(encoder, v) for v in vids] for e, vids in self.videos.items()}
+        if any(embs.values()):
+            out["valid/spread"] = embedding_spread([x for vids in embs.values() for x in vids])
         for emb, own in embs.items():
             if len(own) >= 2:
                 out[f"valid/tau/{emb}"] = kendall_tau(own)[0]
