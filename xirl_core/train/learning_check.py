@@ -33,7 +33,9 @@ MIN_SPREAD = 1e-3
 def embedding_spread(videos: list[np.ndarray]) -> float:
     """Mean over videos (each (T, D)) of the RMS distance of its embeddings from their
     mean, over the RMS norm of all the embeddings: scale-free, ~0 when every frame of a
-    video embeds to the same point. 0 when every embedding is 0."""
+    video embeds to the same point. 0 when every embedding is 0. In float64: the
+    squares of a large float32 embedding (random ImageNet-sized features) overflow."""
+    videos = [np.asarray(v, dtype=np.float64) for v in videos]
     spreads = [float(np.sqrt(((v - v.mean(0)) ** 2).sum(-1).mean())) for v in videos]
     norm = float(np.sqrt(np.mean(np.concatenate([(v**2).sum(-1) for v in videos]))))
     return float(np.mean(spreads)) / norm if norm > 0.0 else 0.0
