@@ -225,7 +225,14 @@ def test_a_tcc_config_written_before_the_baselines_loads_and_fingerprints_as_bef
     assert new == old
     again = resolve_layers(PretrainConfig, pretrain_preset("cpu"), {"data": {"root": "data/xm96"}})
     again = again.model_copy(update={"data": config.data, "train": config.train})
-    assert again.fingerprint() == config.fingerprint()  # what a resume compares
+    # What a resume compares: the cpu recipe since differs in weight decay (0) and in a
+    # depth resolved from the image size (the same 4 blocks at 64 px) only.
+    changed = {"optim.weight_decay": (1e-4, 0.0), "model.depth": (None, 4)}
+    before, now = config.fingerprint(), again.fingerprint()
+    assert {k: (before[k], now[k]) for k in changed} == changed
+    assert {k: v for k, v in now.items() if k not in changed} == {
+        k: v for k, v in before.items() if k not in changed
+    }
 
 
 @pytest.mark.parametrize("name", ["small_cnn", "resnet18"])

@@ -47,3 +47,50 @@ def test_gradients_reach_every_parameter():
     net = SmallCNN(embedding_dim=4, width=4, depth=3)
     net(torch.rand(4, 3, 32, 32)).pow(2).sum().backward()
     assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in net.parameters())
+
+
+@pytest.mark.parametrize(
+    ("encoder", "size", "depth"),
+    [("small_cnn", 48, 4), ("small_cnn", 64, 4), ("small_cnn", 96, 5), ("small_cnn", 128, 5),
+     ("small_cnn", 16, 2), ("resnet18", 112, None)],
+)  # fmt: skip
+def test_auto_depth_pools_a_map_of_at_most_4_px(encoder, size, depth):
+    from xirl_core.config.pretrain import PretrainConfig
+
+    config = PretrainConfig.model_validate(
+        {"data": {"image_size": size}, "model": {"encoder": encoder}}
+    )
+    assert config.model.depth == depth  # resolved, so config.yaml records it
+    if depth is not None:
+        net = SmallCNN(embedding_dim=8, width=4, depth=depth)
+        assert net.features(torch.rand(1, 3, size, size)).shape[-1] <= 4
+    fixed = PretrainConfig.model_validate({"data": {"image_size": size}, "model": {"depth": 3}})
+    assert fixed.model.depth == 3
+
+
+def test_the_cpu_encoders_initial_spread_does_not_shrink_with_the_image_size():
+    """What keeps TCC off its trivial loss at the start: frames of a video embed about as
+    far apart at 96-128 px as at 64 (at a fixed depth of 4 they fall 2-3x, the larger
+    map averaging the moving square away)."""
+    from conftest import moving_square
+
+    from xirl_core.config.layers import resolve_layers
+    from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
+    from xirl_core.preprocess import frames_to_tensor
+    from xirl_core.train.factory import build_encoder
+
+    def spread(size: int) -> float:
+        config = resolve_layers(
+            PretrainConfig, pretrain_preset("cpu"), {"data": {"image_size": size}}
+        )
+        torch.manual_seed(0)
+        net = build_encoder(config.model).train()
+        frames = np.concatenate(
+            [moving_square(16, size, c) for c in ((220, 40, 40), (40, 200, 60))]
+        )
+        with torch.no_grad():
+            embs = net(frames_to_tensor(torch.from_numpy(frames))).view(2, 16, -1)
+        return float(((embs[:, :, None] - embs[:, None]) ** 2).mean())
+
+    at_64 = spread(64)
+    assert all(spread(size) > 0.8 * at_64 for size in (96, 112, 128))

@@ -151,12 +151,14 @@ class ModelConfig(XirlConfig):
         description="Channels of the first block (default: the encoder's own, 32 small_cnn, "
         "64 resnet18).",
     )
-    depth: int | None = Field(
-        None,
-        ge=1,
-        le=8,
-        description="Stride-2 blocks of small_cnn (default 4) or stages of resnet18 (1-4, "
-        "default 4).",
+    # "auto", not a fixed 4: the small CNN's embedding spread at initialisation is set by
+    # the size of the map it pools, and too small a spread keeps TCC at its trivial loss
+    # (docs/pretrain.md, "A run that learns nothing").
+    depth: int | Literal["auto"] | None = Field(
+        "auto",
+        description="Stride-2 blocks of small_cnn or stages of resnet18 (1-4); auto: for "
+        "small_cnn the fewest blocks that pool a map of at most 4 x 4 px (4 at 33-64 px, 5 "
+        "at 65-128), for resnet18 its own 4; null: the encoder's own (4).",
     )
     embedding_dim: int | None = Field(
         32,
@@ -177,6 +179,16 @@ class ModelConfig(XirlConfig):
         "cache). Nothing is downloaded.",
     )
 
+    @field_validator("depth", mode="before")
+    @classmethod
+    def _depth(cls, value: Any) -> Any:
+        """One message for the three forms (the union's own errors name each branch)."""
+        if value is None or value == "auto":
+            return value
+        if isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 8:
+            return value
+        raise ValueError("depth must be an integer from 1 to 8, auto or null")
+
     @model_validator(mode="after")
     def _imagenet_needs_resnet(self) -> ModelConfig:
         if self.init == "imagenet" and self.encoder != "resnet18":
@@ -191,7 +203,12 @@ class OptimConfig(XirlConfig):
     """Adam on the encoder."""
 
     lr: float = Field(1e-4, gt=0.0, description="Learning rate (spec: 1e-5 for ResNet-18).")
-    weight_decay: float = Field(1e-4, ge=0.0, description="Adam's L2 weight decay (spec: 1e-4).")
+    # 0, not the reference's 1e-4, for a small CNN from scratch: Adam's L2 term outweighs
+    # the loss's gradient while the embeddings start close together, and then shrinks the
+    # encoder to a point (docs/pretrain.md, "A run that learns nothing").
+    weight_decay: float = Field(
+        0.0, ge=0.0, description="Adam's L2 weight decay (spec: 1e-4; cpu preset: 0)."
+    )
     betas: tuple[float, float] = Field((0.9, 0.999), description="Adam betas (spec: 0.9, 0.999).")
 
     @field_validator("betas")
@@ -350,6 +367,15 @@ class PretrainConfig(XirlConfig):
         return model.model_validate(value)
 
     @model_validator(mode="after")
+    def _resolve_auto_depth(self) -> PretrainConfig:
+        """``model.depth: auto`` becomes a number here, so config.yaml records the depth
+        the encoder was built with (and reloads to the same model)."""
+        if self.model.depth == "auto":
+            size = self.data.image_size
+            self.model.depth = small_cnn_depth(size) if self.model.encoder == "small_cnn" else None
+        return self
+
+    @model_validator(mode="after")
     def _what_the_algorithm_needs(self) -> PretrainConfig:
         algorithm = _algorithms()[self.algo]
         if not isinstance(self.loss, algorithm.loss_config):
@@ -414,6 +440,18 @@ PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
     # Chosen by measurement on a 2-core CPU (docs/pretrain.md, "The cpu preset").
     "cpu": {},
 }
+
+
+def small_cnn_depth(image_size: int, final_map: int = 4) -> int:
+    """The fewest stride-2 blocks that bring ``image_size`` down to at most ``final_map``
+    px. The small CNN averages its last map into the features, and the more positions
+    of flat floor it averages the less its frames differ: at a fixed depth of 4, the
+    initial within-video squared distance (per dimension) falls from 5.9e-3 at 64 px to
+    2.7e-3 at 96 and 1.5e-3 at 128 (docs/pretrain.md)."""
+    depth, side = 0, image_size
+    while side > final_map:
+        side, depth = -(-side // 2), depth + 1  # a 3x3, stride-2, padding-1 conv: ceil
+    return max(depth, 1)
 
 
 def default_preset() -> str:
