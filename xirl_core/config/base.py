@@ -14,8 +14,9 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, model_validator
 
+from xirl_core.config.smoke import SMOKE_CAPS, capped, smoke_run
 from xirl_core.errors import XirlError
 from xirl_core.io import atomic_write_bytes
 
@@ -26,6 +27,20 @@ class XirlConfig(BaseModel):
     """A validated, YAML-serialisable settings object."""
 
     model_config = ConfigDict(extra="forbid", validate_default=True, validate_assignment=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _smoke_sizes(cls, data: Any) -> Any:
+        """In a smoke run (``XIRL_DOCS_SMOKE``) every size is capped, given or default,
+        here where every command's settings pass, so that no command is missed."""
+        if not smoke_run() or not isinstance(data, dict):
+            return data
+        sizes = {}
+        for name in SMOKE_CAPS.keys() & cls.model_fields.keys():
+            value = data.get(name, cls.model_fields[name].default)
+            if isinstance(value, int) and not isinstance(value, bool):
+                sizes[name] = capped(name, value)
+        return {**data, **sizes}
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON/YAML types only (paths become strings), in field order."""

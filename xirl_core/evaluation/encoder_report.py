@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 import xmagical
+from xirl_core.config.smoke import capped
 from xirl_core.data.dataset import VideoRecord, list_embodiments, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.errors import DatasetError, RewardError
@@ -56,6 +57,7 @@ def evaluate_encoder(
     """The figures above, as a JSON-ready dict (``nan`` becomes None). ``scenes``: also
     the hand-placed scene check and its finish margin per body (needs a goal and an
     X-MAGICAL dataset; xirl_core.evaluation.scenes)."""
+    rollouts = capped("rollouts", rollouts)
     run = Path(run_dir)
     metadata = rf.load_metadata(run)
     root = Path(data_root) if data_root is not None else Path(metadata["dataset"])
