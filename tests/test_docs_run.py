@@ -61,6 +61,8 @@ DEFERRED = {("docs/guide/collect.md", "checkpoint:/tmp/g/rl-env-s0"): "docs/guid
 SKIPPED = {
     ("README.md", "bash scripts/quickstart.sh"): "quickstart.sh and test.sh set up .venv and "
     "run the whole test suite (this test included) or a 10-minute pipeline",
+    ("README.md", '-m "not slow"'): "the quick test loop runs the test suite (this test "
+    "is left out of it, the rest is run by this suite already)",
     ("README.md", "benchmarks/env_throughput.py"): "the benchmarks time minutes of work; "
     "they have no size to shrink",
     ("docs/guide/reproduce-paper.md", "for emb in"): "the paper's experiments: four bodies x "
