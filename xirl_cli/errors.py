@@ -7,6 +7,7 @@ its traceback, because hiding it would make it harder to fix.
 from __future__ import annotations
 
 import contextlib
+import errno
 from collections.abc import Iterator
 from typing import Any, NoReturn
 
@@ -68,3 +69,27 @@ def user_errors(as_settings: bool = False) -> Iterator[None]:
         fail(describe_validation_error(exc, as_settings))
     except (XirlError, XMagicalError) as exc:
         fail(str(exc))
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        fail(write_failure(exc))
+    except RuntimeError as exc:  # torch.save reports a failed write so
+        if "failed writing file" not in str(exc):
+            raise
+        fail(f"cannot write a checkpoint: {str(exc).split(':')[-1].strip()} (is the disk full?)")
+
+
+# What the disk or the file system refuses: no space, no permission, read-only, a file
+# where a folder should be. Finished work is kept (every write is atomic), so the user
+# frees the space or fixes the folder and reruns.
+WRITE_ERRNOS = frozenset(
+    {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOTDIR,
+     errno.EISDIR}
+)  # fmt: skip
+
+
+def write_failure(exc: OSError) -> str:
+    where = f" {exc.filename}" if exc.filename else ""
+    reason = exc.strerror or type(exc).__name__
+    hint = "; free some space and run again" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else ""
+    return f"cannot write{where}: {reason}{hint} (what was finished is kept)"

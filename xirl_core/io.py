@@ -12,10 +12,13 @@ import io
 import json
 import os
 import secrets
+import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from xirl_core.errors import XirlError
 
 TEMP_PREFIX = ".tmp-"
 
@@ -95,3 +98,26 @@ def read_jsonl(path: Path) -> list[dict[str, Any]]:
         except json.JSONDecodeError:
             continue
     return records
+
+
+def check_writable(path: Path, what: str) -> None:
+    """Refuse, before any work, an output whose folder cannot take it: the cause named
+    (a file where the folder should be, no permission, a read-only disk), where the
+    writer would fail only at the end and say less (OpenCV: "cannot open a video
+    writer"). A missing folder is asked of its nearest existing parent, as ``staged``
+    makes it."""
+    if path.is_dir():
+        raise XirlError(f"cannot write {what} {path}: it is a folder")
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise XirlError(f"cannot write {what} {path}: {folder} is a file, not a folder")
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise XirlError(
+            f"cannot write {what} {path}: the folder {folder} is not writable ({reason})"
+        ) from exc

@@ -45,8 +45,11 @@ def embed_goal(
     with user_errors():
         from xirl_core.devices import resolve_device
         from xirl_core.reward import describe_reward
+        from xirl_core.io import check_writable
         from xirl_core.reward import embed_goal as embed
 
+        if run_dir.is_dir():  # refused before the frames are embedded
+            check_writable(run_dir / "reward.json", "the reward")
         info = embed(run_dir, data, distance=distance, device=resolve_device(device), force=force)
     typer.echo(
         f"goal of {run_dir}: {info['num_videos']} training videos of "

@@ -63,6 +63,10 @@ def eval_alignment(
                 chosen = parse_categories(embodiments)
             except ValueError as exc:
                 fail(f"invalid --embodiments {embodiments!r}: {exc}")
+        if json_path is not None:  # refused now, not after all the work
+            from xirl_core.io import check_writable
+
+            check_writable(json_path, "the report")
         from xirl_core.devices import resolve_device
         from xirl_core.evaluation.encoder_report import evaluate_encoder, write_report
 

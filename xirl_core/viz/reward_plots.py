@@ -16,7 +16,6 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,7 +33,7 @@ from xirl_core.data import frames as codec  # noqa: E402
 from xirl_core.data.video_input import VideoInput, distinct_labels, load_video  # noqa: E402
 from xirl_core.devices import resolve_device  # noqa: E402
 from xirl_core.errors import RunError, XirlError  # noqa: E402
-from xirl_core.io import temp_sibling  # noqa: E402
+from xirl_core.io import check_writable, temp_sibling  # noqa: E402
 from xirl_core.reward import RewardModel, load_reward  # noqa: E402
 from xirl_core.train import run_folder as rf  # noqa: E402
 
@@ -271,29 +270,6 @@ def check_video_path(path: Path) -> None:
             f"cannot write video {path}: use a {' or '.join(VIDEO_OUT_EXTENSIONS)} file name"
         )
     check_writable(path, "video")
-
-
-def check_writable(path: Path, what: str) -> None:
-    """Refuse, before any work, an output whose folder cannot take it: the cause named
-    (a file where the folder should be, no permission, a read-only disk), where the
-    writer would fail only at the end and say less (OpenCV: "cannot open a video
-    writer"). A missing folder is asked of its nearest existing parent, as ``staged``
-    makes it."""
-    if path.is_dir():
-        raise XirlError(f"cannot write {what} {path}: it is a folder")
-    folder = path.parent
-    while not folder.exists() and folder != folder.parent:
-        folder = folder.parent
-    if not folder.is_dir():
-        raise XirlError(f"cannot write {what} {path}: {folder} is a file, not a folder")
-    try:
-        with tempfile.TemporaryFile(dir=folder):
-            pass
-    except OSError as exc:
-        reason = exc.strerror or type(exc).__name__
-        raise XirlError(
-            f"cannot write {what} {path}: the folder {folder} is not writable ({reason})"
-        ) from exc
 
 
 @contextlib.contextmanager
