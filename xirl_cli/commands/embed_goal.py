@@ -44,8 +44,8 @@ def embed_goal(
     """
     with user_errors():
         from xirl_core.devices import resolve_device
-        from xirl_core.reward import describe_reward
         from xirl_core.io import check_writable
+        from xirl_core.reward import describe_reward
         from xirl_core.reward import embed_goal as embed
 
         if run_dir.is_dir():  # refused before the frames are embedded
