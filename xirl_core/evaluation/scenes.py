@@ -116,19 +116,15 @@ def _touches(env) -> bool:
 
 
 def _inside_arena(env, pose: Pose) -> Pose:
-    """``pose`` moved sideways the least that keeps the whole robot inside the walls
-    (not up or down: a robot that does not fit in the goal zone is not parked there)."""
-    env.place(list(env_blocks(env)), pose)
+    """``pose`` (where the robot was just placed) moved sideways the least that keeps the
+    whole robot inside the walls (not up or down: a robot that does not fit in the goal
+    zone is not parked there)."""
     robot_bodies = set(env.robot.moving_parts())
     boxes = [s.bb for s in env.space.shapes if s.body in robot_bodies]
     x, y, angle = pose
     half = xmagical.physics.ARENA_HALF - WALL_GAP
     x += max(0.0, -half - min(b.left for b in boxes)) - max(0.0, max(b.right for b in boxes) - half)
     return x, y, angle
-
-
-def env_blocks(env) -> list[tuple[float, float]]:
-    return [tuple(d.body.position) for d in env.debris]
 
 
 def place_scene(env, scene: Scene) -> bool:
