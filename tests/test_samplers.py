@@ -51,6 +51,17 @@ def test_short_video_sets_t_for_the_batch_and_gives_all_its_frames():
     assert all(len(set(row.tolist())) == 6 for row in idx)
 
 
+@pytest.mark.parametrize("name", list(FRAME_SAMPLERS))
+def test_pad_keeps_t_for_the_batch_and_repeats_a_short_videos_last_frame(name):
+    idx = make_frame_sampler(name, "pad").sample([50, 6, 40], 10, np.random.default_rng(2))
+    assert idx.shape == (3, 10)
+    assert idx[1].tolist() == [0, 1, 2, 3, 4, 5, 5, 5, 5, 5]
+    for row, n in ((idx[0], 50), (idx[2], 40)):  # the long videos: the sampler's own T
+        assert len(set(row.tolist())) == 10 and row.min() >= 0 and row.max() < n
+    with pytest.raises(XirlError, match="unknown short-video rule 'grow'; known: cut, pad"):
+        make_frame_sampler(name, "grow")
+
+
 def test_same_seed_same_frames():
     s = make_frame_sampler("uniform")
     a = s.sample([30, 40], 8, np.random.default_rng(5))

@@ -110,6 +110,22 @@ def test_variants_share_the_cells_they_do_not_change(tmp_path):
     assert lrs == {3e-4, 1e-3}
 
 
+def test_a_variant_of_the_demos_gets_its_own_dataset_and_encoder(tmp_path):
+    def edit(data):
+        data["axes"]["variants"] = {"a": {}, "more": {"collect": ["num_demos=7"]}}
+
+    plan = build_plan(load_grid(grid_file(tmp_path, edit)), tmp_path)
+    base = build_plan(load_grid(TINY), tmp_path)
+    collects = {c.config["num_demos"]: c for c in plan.of_stage("collect")}
+    assert len(collects) == 2 and 7 in collects
+    # The variant without collect settings keeps the grid's dataset cell (same ID).
+    (plain,) = base.of_stage("collect")
+    assert plain.id in {c.id for c in collects.values()}
+    roots = {c.axes["variant"]: c.config["data"]["root"] for c in plan.of_stage("pretrain")}
+    assert roots["more"] == str(plan.out / collects[7].path)
+    assert roots["a"] == str(plan.out / plain.path)
+
+
 def paper_counts(path: Path) -> tuple[int, int, int]:
     """(RL cells, trained encoders, untrained encoders) the grid file asks for."""
     axes = yaml.safe_load(path.read_text())["axes"]

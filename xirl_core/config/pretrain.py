@@ -111,6 +111,12 @@ class PretrainDataConfig(XirlConfig):
         "shorter; reference: 40).",
     )
     videos_per_batch: int = Field(4, ge=2, description="B, videos per batch (reference: 4).")
+    short_videos: Literal["cut", "pad"] = Field(
+        "cut",
+        description="A video shorter than T: cut (every video of its batch takes as many "
+        "frames as it has) or pad (it gives all its frames, then its last one repeated; "
+        "the reference's loader).",
+    )
     cache: bool = Field(
         True,
         description="Keep decoded, resized frames on disk as .npy, so later runs skip "
@@ -320,6 +326,7 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
 # of the fingerprint at that value, so those runs fingerprint as they always did (and
 # resume); any other value shows as a difference.
 ADDED_OFF_VALUES: dict[str, Any] = {
+    "data.short_videos": "cut",
     "train.early_stopping_patience": None,
     "loss.decoder": "pooled",  # LIFS (its presets choose the reference's U-Net)
 }

@@ -17,6 +17,12 @@ nearest neighbour extra weight on them and two rows with one frame but different
 classification labels. (The reference returned ``range(T)`` for a short video: indices
 past its end.) ``FrameSampler.sample`` applies that rule for every sampler.
 
+``short="pad"`` is the other choice, kept as a lever of the recipe: every video keeps
+T frames, and a video shorter than T gives all its frames followed by its last frame
+repeated (the reference's data loader pads this way). A batch with one short video then
+no longer thins out the others, at the price of extra weight on the short video's last
+frame (docs/design/method.md, "Sampling").
+
 The samplers (``FRAME_SAMPLERS``; docs/design/baselines.md, "Samplers"), for a video of L frames:
 
 - ``uniform`` (TCC, SimCLR): T' sorted distinct frames, uniformly at random;
@@ -48,8 +54,17 @@ def sample_videos(num_videos: int, batch_size: int, rng: np.random.Generator) ->
     return rng.choice(num_videos, size=batch_size, replace=False)
 
 
+SHORT_VIDEOS: tuple[str, ...] = ("cut", "pad")
+
+
 class FrameSampler(abc.ABC):
-    """Public ``sample``: indices (B, T') of the frames to take from each of B videos."""
+    """Public ``sample``: indices (B, T') of the frames to take from each of B videos;
+    ``short`` says what a video shorter than T does to its batch (module docstring)."""
+
+    def __init__(self, short: str = "cut") -> None:
+        if short not in SHORT_VIDEOS:
+            raise XirlError(f"unknown short-video rule {short!r}; known: {', '.join(SHORT_VIDEOS)}")
+        self.short = short
 
     def sample(
         self, num_frames: Sequence[int], frames_per_video: int, rng: np.random.Generator
@@ -60,8 +75,18 @@ class FrameSampler(abc.ABC):
             raise XirlError(f"frames per video must be >= 1, got {frames_per_video}")
         if min(num_frames) < 1:
             raise XirlError(f"every video needs a frame, got frame counts {list(num_frames)}")
+        if self.short == "pad":
+            rows = [self._padded(int(n), frames_per_video, rng) for n in num_frames]
+            return np.stack(rows).astype(np.int64)
         t = min(frames_per_video, int(min(num_frames)))  # T': the shortest video's, if fewer
         return np.stack([self._sample(int(n), t, rng) for n in num_frames]).astype(np.int64)
+
+    def _padded(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:
+        """``t`` indices: the sampler's own when the video has ``t`` frames or more, else
+        every frame and then the last one repeated."""
+        if num_frames >= t:
+            return self._sample(num_frames, t, rng)
+        return np.minimum(np.arange(t), num_frames - 1)
 
     @abc.abstractmethod
     def _sample(self, num_frames: int, t: int, rng: np.random.Generator) -> np.ndarray:
@@ -121,7 +146,7 @@ FRAME_SAMPLERS: dict[str, type[FrameSampler]] = {
 }
 
 
-def make_frame_sampler(name: str) -> FrameSampler:
+def make_frame_sampler(name: str, short: str = "cut") -> FrameSampler:
     if name not in FRAME_SAMPLERS:
         raise XirlError(f"unknown frame sampler {name!r}; known: {', '.join(FRAME_SAMPLERS)}")
-    return FRAME_SAMPLERS[name]()
+    return FRAME_SAMPLERS[name](short)

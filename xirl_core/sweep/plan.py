@@ -244,9 +244,12 @@ class _Builder:
         self.variants: list[str | None] = list(grid.axes.variants) or [None]
 
     def build(self) -> list[Cell]:
-        collect = self._collect() if self.grid.stages.collect is not None else None
         for preset in self.grid.axes.presets:
             for variant in self.variants:
+                # A variant may change the demos too (collect's set): its own dataset cell,
+                # one cell when the settings are the same.
+                has_collect = self.grid.stages.collect is not None
+                collect = self._collect(variant) if has_collect else None
                 for emb in self.grid.axes.embodiments:
                     for algo in self.grid.axes.algorithms:
                         self._chain(collect, preset, variant, emb, algo)
@@ -285,8 +288,8 @@ class _Builder:
         except ValidationError as exc:
             raise XirlError(f"grid stages.{stage}: {_describe(exc)}") from None
 
-    def _collect(self) -> Cell:
-        config = self._resolve("collect", CollectConfig, [], None)
+    def _collect(self, variant: str | None) -> Cell:
+        config = self._resolve("collect", CollectConfig, [], variant)
         assert isinstance(config, CollectConfig)
         missing = [e for e in self.grid.axes.embodiments if e not in config.embodiments]
         if missing:

@@ -285,7 +285,7 @@ class _Trainer:
         loss_seed = np.random.SeedSequence([config.train.seed, 2]).generate_state(1)[0]
         self.loss_gen = torch.Generator().manual_seed(int(loss_seed))
         self.algo: Algorithm = build_algorithm(config, generator=self.loss_gen)
-        self.sampler = make_frame_sampler(self.algo.frame_sampler)
+        self.sampler = make_frame_sampler(self.algo.frame_sampler, config.data.short_videos)
         with torch.random.fork_rng(devices=[]):  # the caller's global RNG stays untouched
             torch.manual_seed(config.train.seed)
             self.encoder = build_encoder(config.model)
