@@ -397,3 +397,28 @@ def test_a_dataset_of_another_physics_is_not_extended(tmp_path):
     path.write_text(json.dumps(manifest))
     with pytest.raises(CollectError, match="physics: 1 -> 2"):
         collect_dataset(tiny(tmp_path / "ds", num_demos=4))
+
+
+def test_after_solved_records_the_robot_stepping_back_with_the_task_still_done(tmp_path):
+    base = dict(
+        embodiments=["gripper", "mediumstick"], num_demos=3, policy="scripted", max_steps=300
+    )
+    plain = collect_dataset(tiny(tmp_path / "plain", **base))
+    more = collect_dataset(tiny(tmp_path / "more", **base, after_solved=30))
+    for emb in ("gripper", "mediumstick"):
+        assert more.stats(emb)["steps_mean"] > plain.stats(emb)["steps_mean"] + 3
+    moved = 0
+    for record in list_videos(tmp_path / "more"):
+        rewards, states = record.load_rewards(), record.load_states()
+        done = int(np.argmax(rewards == 1.0))
+        assert (rewards[done:] == 1.0).all() and (rewards[:done] < 1.0).all()
+        assert len(states) == len(rewards) + 1
+        if len(rewards) - done > 20:  # the robot moved away from where it finished
+            moved += 1
+            assert np.linalg.norm(states[-1, :2] - states[done + 1, :2]) > 0.1
+    assert moved >= 2
+    # Off (0) leaves the settings and sweep IDs of datasets made before the setting.
+    settings = json.loads((tmp_path / "plain" / "dataset.json").read_text())["settings"]
+    assert "after_solved" not in settings
+    assert "after_solved" not in tiny(tmp_path / "x").fingerprint()
+    assert tiny(tmp_path / "x", after_solved=5).fingerprint()["after_solved"] == 5

@@ -63,6 +63,11 @@ RUN_ONLY_FIELDS: frozenset[str] = frozenset(
     {"embodiments", "num_demos", "out", "workers", "overwrite"}
 )
 
+# Settings added after datasets were first written, with the value that means "off"
+# (what those datasets did): left out of their settings and sweep IDs at that value, so
+# those datasets keep matching (and are extended) as before.
+ADDED_OFF_VALUES: dict[str, Any] = {"after_solved": 0}
+
 
 class CollectConfig(XirlConfig):
     """One ``xirl collect`` run. Demo ``i`` of an embodiment depends only on the generator
@@ -101,6 +106,14 @@ class CollectConfig(XirlConfig):
     )
     max_steps: int = Field(
         300, ge=1, description="Step cap of one episode while collecting (the task never ends)."
+    )
+    after_solved: int = Field(
+        0,
+        ge=0,
+        le=1000,
+        description="Steps recorded after the task is done, the robot stepping back from "
+        "the goal to a random spot (a number up to this, drawn per demo); 0: a demo ends "
+        "when the last block is in.",
     )
     max_attempts: int = Field(
         20,
@@ -144,12 +157,23 @@ class CollectConfig(XirlConfig):
             )
         return value
 
+    def fingerprint(self, resumable: frozenset[str] = frozenset()) -> dict[str, Any]:
+        """Flattened settings, ``ADDED_OFF_VALUES`` left out where they are off."""
+        return {
+            k: v
+            for k, v in super().fingerprint(resumable).items()
+            if not (k in ADDED_OFF_VALUES and v == ADDED_OFF_VALUES[k])
+        }
+
     def generator_settings(self) -> dict[str, Any]:
         """The settings a dataset folder must keep for its demos to stay comparable; with
         a checkpoint policy also ``policy_sha256``, the checkpoint file's digest, so
         demos of a retrained policy are not mixed into the same folder; and the env's
         ``physics`` version, so demos of an earlier physics model are not either."""
         settings = {k: v for k, v in self.to_dict().items() if k not in RUN_ONLY_FIELDS}
+        for key, off in ADDED_OFF_VALUES.items():  # datasets made before the setting existed
+            if settings.get(key) == off:
+                del settings[key]
         settings["physics"] = PHYSICS_VERSION
         if is_checkpoint_policy(self.policy):
             settings["policy_sha256"] = locate_policy_checkpoint(self.policy).digest()

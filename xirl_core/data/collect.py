@@ -67,6 +67,7 @@ class GeneratorSpec:
     noise: float
     max_steps: int
     max_attempts: int
+    after_solved: int = 0
 
     @classmethod
     def from_config(cls, config: CollectConfig) -> GeneratorSpec:
@@ -82,6 +83,7 @@ class GeneratorSpec:
             noise=config.noise,
             max_steps=config.max_steps,
             max_attempts=config.max_attempts,
+            after_solved=config.after_solved,
         )
 
 
@@ -166,6 +168,7 @@ class DemoGenerator:
                 policy_rng=seeds.policy_rng(),
                 view=s.view,
                 image_size=s.image_size,
+                after_solved=s.after_solved,
             )
             if episode.solved or keep_any:
                 info = DemoInfo(

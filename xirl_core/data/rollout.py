@@ -13,6 +13,7 @@ import numpy as np
 
 import xmagical
 from xmagical.experts import Policy
+from xmagical.experts.step_back import StepBack
 
 # ``info["eval_score"]`` is the fraction of debris in the goal; 1.0 means all three.
 SOLVED_SCORE = 1.0
@@ -56,11 +57,15 @@ def run_episode(
     policy_rng: np.random.Generator,
     view: str,
     image_size: int,
+    after_solved: int = 0,
 ) -> Episode:
     """Roll ``policy`` from ``env.reset(seed=env_seed)`` until solved or truncated.
 
     The episode stops at the first step whose ``eval_score`` is 1.0 (so a solved
-    episode's last reward is 1.0), else when the env's time limit truncates it.
+    episode's last reward is 1.0), else when the env's time limit truncates it. With
+    ``after_solved`` > 0 a solved episode goes on for a number of steps drawn uniformly
+    from 0 .. ``after_solved`` (``policy_rng``), the robot stepping back (``StepBack``),
+    and ends early, before the step, should a block leave the goal.
     """
     inner = env.unwrapped
     state, _ = env.reset(seed=env_seed)
@@ -82,6 +87,8 @@ def run_episode(
             break
         if terminated or truncated:
             break
+    if solved and after_solved > 0 and not (terminated or truncated):
+        _step_back(env, policy_rng, after_solved, view, image_size, frames, states, actions, rewards)
     return Episode(
         frames=np.stack(frames),
         states=np.stack(states),
@@ -89,3 +96,32 @@ def run_episode(
         rewards=np.asarray(rewards, np.float32),
         solved=solved,
     )
+
+
+def _step_back(
+    env: gym.Env,
+    rng: np.random.Generator,
+    most: int,
+    view: str,
+    image_size: int,
+    frames: list[np.ndarray],
+    states: list[np.ndarray],
+    actions: list[np.ndarray],
+    rewards: list[float],
+) -> None:
+    """Appends up to ``most`` steps of ``StepBack`` to the lists, while the task stays done."""
+    inner = env.unwrapped
+    steps = int(rng.integers(0, most + 1))
+    policy = StepBack(int(env.action_space.shape[0]))
+    policy.reset(inner, rng)
+    for _ in range(steps):
+        action = np.asarray(policy.act(inner), dtype=np.float32).reshape(-1)
+        state, reward, terminated, truncated, info = env.step(action)
+        if info["eval_score"] < SOLVED_SCORE:
+            break  # a block left the goal: the demo ends at the last finished frame
+        actions.append(action)
+        rewards.append(float(reward))
+        states.append(np.asarray(state, np.float32))
+        frames.append(inner.render_view(view, resolution=image_size))
+        if terminated or truncated:
+            break

@@ -1,0 +1,58 @@
+"""What a demonstrator does once the task is done: step back from the goal.
+
+A scripted demo stops the moment the last block is in, with the robot at the goal
+zone's edge, and so does every demo's final frame; an encoder can then read "the
+robot is up at the goal" as "done". Recording a few steps more, with the robot
+backing away to a random spot of the lower arena (fingers open), shows the finished
+scene with the robot anywhere, so only the blocks mark it (docs/xmagical.md,
+"Scripted experts").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from xmagical.experts.base import Policy
+from xmagical.experts.control import Steering, drive_to
+from xmagical.experts.noise import TOP_SPEED_A0
+
+ARRIVED = 0.08  # stand still this close to the chosen spot
+SPOT_X = (-0.7, 0.7)
+SPOT_Y = (-0.8, 0.3)  # below the goal zone (y >= 0.76), clear of the walls
+OPEN = -1.0  # the gripper's third action: fingers open
+BACK_OUT_STEPS = 3
+LET_GO_STEPS = 8  # the gripper stands while its fingers open, or it drags the block out
+
+
+class StepBack(Policy):
+    """Drive (mostly in reverse) to a random spot below the goal, then stand still."""
+
+    def __init__(self, action_dim: int, steering: Steering | None = None) -> None:
+        self.action_dim = action_dim
+        self.steering = steering or Steering(kp=0.2, kd=0.01)
+
+    def reset(self, env, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.spot = (float(rng.uniform(*SPOT_X)), float(rng.uniform(*SPOT_Y)))
+        self.prev_angle: float | None = None
+        self.wait = LET_GO_STEPS if self.action_dim > 2 else 0
+
+    def act(self, env) -> np.ndarray:
+        body = env.robot.body
+        pose = (body.position.x, body.position.y, body.angle)
+        omega = 0.0 if self.prev_angle is None else (body.angle - self.prev_angle) * 8.0
+        self.prev_angle = body.angle
+        action = np.zeros(self.action_dim, dtype=np.float32)
+        if self.action_dim > 2:
+            action[2] = OPEN
+        if self.wait > 0:
+            self.wait -= 1
+        elif self.wait > -BACK_OUT_STEPS:  # straight back first: a turn near the goal
+            self.wait -= 1  # swings the blade or fingers across the blocks
+            action[0] = -0.5 * TOP_SPEED_A0
+        elif math.hypot(self.spot[0] - pose[0], self.spot[1] - pose[1]) > ARRIVED:
+            a0, a1 = drive_to(pose, omega, self.spot, self.steering, reverse_ok=True)
+            action[0], action[1] = TOP_SPEED_A0 * a0, a1
+        return action
