@@ -88,7 +88,8 @@ def run_episode(
         if terminated or truncated:
             break
     if solved and after_solved > 0 and not (terminated or truncated):
-        _step_back(env, policy_rng, after_solved, view, image_size, frames, states, actions, rewards)
+        tail = (frames, states, actions, rewards)
+        _step_back(env, policy_rng, after_solved, view, image_size, *tail)
     return Episode(
         frames=np.stack(frames),
         states=np.stack(states),
