@@ -15,6 +15,7 @@ axes:
     px112: {collect: [image_size=112], pretrain: [data.image_size=112]}
     demos1000: {collect: [num_demos=1000]}
     pad: {pretrain: [data.short_videos=pad]}
+    stepback30: {collect: [after_solved=30]}
 stages:
   collect:
     set: [num_demos=120, image_size=96, workers=2]
