@@ -4,6 +4,7 @@ write leaves the last good pair, with no buffer folder beside it."""
 
 from __future__ import annotations
 
+import builtins
 import errno
 import shutil
 
@@ -16,6 +17,7 @@ from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.errors import CorruptCheckpointError
+from xirl_core.io import read_jsonl
 from xirl_core.reward import embed_goal, load_reward
 from xirl_core.rl import checkpoint as rl_checkpoint
 from xirl_core.rl import train_sac
@@ -104,16 +106,21 @@ def rl_run(tmp_path):
 def test_a_failed_rl_save_keeps_the_last_pair_and_no_new_buffer(rl_run, monkeypatch):
     folder = rl_run / "checkpoints"
     before = sorted(p.name for p in folder.iterdir())
-    state, buffer = rl_checkpoint.load_checkpoint(folder)
+    restored = rl_checkpoint.load_checkpoint(folder)
+    state, buffer = restored.state, restored.buffer
 
-    def no_space(path, data):
-        raise OSError(errno.ENOSPC, "No space left on device")
+    real_open = builtins.open
 
-    monkeypatch.setattr(rl_checkpoint, "atomic_write_bytes", no_space)
+    def no_space_for_a_checkpoint(file, mode="r", *args, **kwargs):
+        if "w" in mode and "latest.pt-" in str(file):  # the new checkpoint, staged
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_open(file, mode, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "open", no_space_for_a_checkpoint)
     with pytest.raises(OSError):
         rl_checkpoint.save_checkpoint(folder, state, buffer, tag=300)
     assert sorted(p.name for p in folder.iterdir()) == before
-    assert rl_checkpoint.load_checkpoint(folder)[0]["progress"] == state["progress"]
+    assert rl_checkpoint.load_checkpoint(folder).state["progress"] == state["progress"]
 
 
 def test_a_buffer_folder_left_by_a_killed_save_is_removed_on_resume(rl_run):
@@ -122,15 +129,46 @@ def test_a_buffer_folder_left_by_a_killed_save_is_removed_on_resume(rl_run):
     ReplayBuffer(4, 2, 1).save(stale)
     # a finished run, resumed: nothing is trained or saved, the stale folder still goes
     train_sac(tiny(steps=200, checkpoint_every=100, reward="debris_height"), rl_run)
-    assert not stale.exists() and len(list(folder.glob("buffer-*"))) == 1
+    assert not stale.exists() and len(list(folder.glob("buffer-*"))) == 2  # latest, previous
 
 
-def test_a_corrupt_rl_checkpoint_is_named_corrupt(rl_run):
-    truncate(rl_run / "checkpoints" / "latest.pt")
+def test_a_corrupt_newest_rl_checkpoint_falls_back_to_the_previous_one(rl_run):
+    folder = rl_run / "checkpoints"
+    assert {p.name for p in folder.glob("*.pt")} == {"latest.pt", "previous.pt"}
+    assert len(list(folder.glob("buffer-*"))) == 2  # each checkpoint's own buffer
+    truncate(folder / "latest.pt")
+    result = CliRunner().invoke(
+        app, ["train-rl", "--resume", "--out", str(rl_run), "--steps", "300"]
+    )
+    assert result.exit_code == 0, result.output
+    (warning,) = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
+    assert f"checkpoint {folder / 'latest.pt'} is corrupt" in warning
+    assert "resuming from" in warning and "previous.pt (step 100)" in warning
+    # Trained on from step 100 to 300: the log has no gap and no line twice.
+    steps = [r["step"] for r in read_jsonl(rl_run / "metrics.jsonl") if "train/episodes" in r]
+    assert steps == sorted(set(steps)) and steps[-1] == 300
+    assert rl_checkpoint.load_checkpoint(folder).state["progress"]["env_steps"] == 300
+
+
+def test_every_rl_checkpoint_corrupt_is_one_line_naming_them(rl_run):
+    folder = rl_run / "checkpoints"
+    truncate(folder / "latest.pt")
+    truncate(folder / "previous.pt")
     result = CliRunner().invoke(app, ["train-rl", "--resume", "--out", str(rl_run)])
     assert result.exit_code == 1, result.output
     (line,) = error_lines(result)
-    assert f"checkpoint {rl_run / 'checkpoints' / 'latest.pt'} is corrupt" in line
+    assert f"every checkpoint of {folder} is corrupt" in line
+    assert "latest.pt is corrupt" in line and "previous.pt is corrupt" in line
+
+
+def test_a_corrupt_rl_checkpoint_is_named_corrupt(rl_run):
+    folder = rl_run / "checkpoints"
+    (folder / "previous.pt").unlink()
+    truncate(folder / "latest.pt")
+    result = CliRunner().invoke(app, ["train-rl", "--resume", "--out", str(rl_run)])
+    assert result.exit_code == 1, result.output
+    (line,) = error_lines(result)
+    assert f"checkpoint {folder / 'latest.pt'} is corrupt" in line
 
 
 def test_a_torch_file_that_is_not_a_checkpoint_is_corrupt_too(tmp_path):

@@ -52,8 +52,8 @@ def learned_run(tmp_path_factory):
         sac=TINY_SAC,
     )
     out = train_sac(config, tmp_path_factory.mktemp("rl") / "run", reward_model=model)
-    state, buffer = load_checkpoint(out / "checkpoints")
-    return config, model, state, buffer
+    restored = load_checkpoint(out / "checkpoints")
+    return config, model, restored.state, restored.buffer
 
 
 def replay(config: RLConfig, buffer: ReplayBuffer, env_index: int):

@@ -163,7 +163,10 @@ def train_rl(
 
         progress = RLProgress(config.steps, console)
         with interruptible("train-rl", run_dir, progress.bar):
-            train_sac(config, run_dir, on_log=progress, on_start=started)
+            train_sac(
+                config, run_dir, on_log=progress, on_start=started,
+                on_note=lambda text: typer.echo(text, err=True),
+            )  # fmt: skip
     print_summary(run_dir)
 
 
@@ -183,16 +186,17 @@ def resolve_config(
     device: str | None,
     resume: bool,
 ) -> RLConfig:
-    """Preset (or the resumed run's config), file, flags, then --set."""
+    """Preset (or the resumed run's config), file, flags, then --set. A config file may
+    name the embodiment and the reward (in RLConfig's terms) in place of the flags."""
+    file_layer = read_yaml_layer(config_file) if config_file is not None else {}
     if resume:
         base = read_yaml_layer(resume_base(out, preset, RL_RUN) / "config.yaml")
     else:
-        if embodiment is None:
+        chosen = embodiment or file_layer.get("embodiment")
+        if chosen is None:
             fail("--embodiment is required (gripper, shortstick, mediumstick, longstick)")
-        base = rl_preset_layer(preset or default_preset(), embodiment)
-    layers = [base]
-    if config_file is not None:
-        layers.append(read_yaml_layer(config_file))
+        base = rl_preset_layer(preset or default_preset(), chosen)
+    layers = [base, file_layer]
     flags: dict[str, Any] = {
         k: v
         for k, v in {
@@ -205,10 +209,10 @@ def resolve_config(
         }.items()
         if v is not None
     }
-    if reward is not None or not resume:
+    if reward is not None or not (resume or "reward" in file_layer):
         from xirl_core.rl.reward_choice import reward_layer
 
-        emb = embodiment or base.get("embodiment")
+        emb = embodiment or file_layer.get("embodiment") or base.get("embodiment")
         flags.update(reward_layer(reward or "env", emb, pretrained, env_reward_weight))
     layers.append(flags)
     return resolve_layers(RLConfig, *layers, sets=sets)

@@ -39,7 +39,7 @@ from xirl_core.errors import XirlError
 from xirl_core.folder_lock import folder_lock
 from xirl_core.models.precision import resolve_precision
 from xirl_core.rl.buffer import ReplayBuffer
-from xirl_core.rl.checkpoint import load_checkpoint, save_checkpoint
+from xirl_core.rl.checkpoint import PREVIOUS, load_checkpoint, save_checkpoint
 from xirl_core.rl.collector import Collector, EpisodeEnd
 from xirl_core.rl.envs import EnvBatch, make_rl_env
 from xirl_core.rl.evaluate import evaluate, remove_stale_videos, video_name, write_eval_video
@@ -145,9 +145,15 @@ class _Run:
     """One session of an RL run: the envs, the agent, the buffer and the counters."""
 
     def __init__(
-        self, config: RLConfig, out_dir: Path, reward: RewardSource, on_log: LogCallback | None
+        self,
+        config: RLConfig,
+        out_dir: Path,
+        reward: RewardSource,
+        on_log: LogCallback | None,
+        on_note: Callable[[str], None] | None = None,
     ) -> None:
         self.config, self.out_dir, self.on_log = config, out_dir, on_log
+        self.on_note = on_note or (lambda _text: None)
         self.device = resolve_device(config.device)
         self.reward = reward
         self.train_envs = EnvBatch([self._env(reward) for _ in range(config.num_envs)])
@@ -185,7 +191,13 @@ class _Run:
         """Load the last checkpoint if there is one; drop the metrics written after it."""
         loaded = load_checkpoint(self.out_dir / CHECKPOINT_DIR)
         if loaded is not None:
-            state, self.buffer = loaded
+            state, self.buffer = loaded.state, loaded.buffer
+            for path, reason in loaded.skipped:
+                steps = state["progress"]["env_steps"]
+                self.on_note(
+                    f"warning: {reason}; resuming from {loaded.path.parent / PREVIOUS} "
+                    f"(step {steps}) instead, which replaces {path.name}"
+                )
             self.agent.load_state_dict(state["agent"])
             self.progress = Progress(**state["progress"])
             self.rng.bit_generator.state = state["learner_rng"]
@@ -333,13 +345,15 @@ def train_sac(
     reward_model: FrameReward | None = None,
     on_log: LogCallback | None = None,
     on_start: Callable[[], None] | None = None,
+    on_note: Callable[[str], None] | None = None,
 ) -> Path:
     """Train (or resume) the run of ``config`` in ``out_dir``; return ``out_dir``.
 
     ``reward_model`` serves the learned kinds (else ``config.reward_run`` is loaded);
     ``on_log`` receives every metrics record as it is written; ``on_start`` is called
     once every check passed and the checkpoint (if any) is loaded, so that a caller
-    announces a run only when it is going to train. A finished run called again with
+    announces a run only when it is going to train; ``on_note`` gets warning lines (a
+    corrupt newest checkpoint passed over). A finished run called again with
     the same ``steps`` writes nothing; with more steps it trains on.
     """
     out_dir = Path(out_dir)
@@ -351,7 +365,7 @@ def train_sac(
         prepare_run_dir(out_dir, config)
         if config.torch_threads:
             torch.set_num_threads(config.torch_threads)
-        run = _Run(config, out_dir, reward, on_log)
+        run = _Run(config, out_dir, reward, on_log, on_note)
         try:
             resumed_from = run.progress.env_steps if run.restore() else None
             if on_start is not None:
