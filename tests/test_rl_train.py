@@ -67,10 +67,11 @@ def test_resume_continues_the_step_count_without_duplicating_metrics(tmp_path):
     assert [r["train/updates"] for r in train] == [0, 100, 200, 300]  # counted on
     evals = [r["step"] for r in records if "eval/success" in r]
     assert evals == [200, 400]
-    state, buffer = load_checkpoint(out / "checkpoints")
+    restored = load_checkpoint(out / "checkpoints")
+    state, buffer = restored.state, restored.buffer
     assert state["progress"]["env_steps"] == 400 and buffer.added == buffer.size == 400
     assert state["agent"]["updates"] == 300
-    assert len(list((out / "checkpoints").glob("buffer-*"))) == 1  # old buffers pruned
+    assert len(list((out / "checkpoints").glob("buffer-*"))) == 2  # latest and previous only
     wall = [r["wall_time"] for r in records]
     assert wall == sorted(wall)  # training time adds up over sessions
     # Called again when finished: nothing new is written.
@@ -81,14 +82,16 @@ def test_resume_continues_the_step_count_without_duplicating_metrics(tmp_path):
 def test_steps_that_are_no_multiple_of_num_envs_stop_exactly_there(tmp_path):
     out = tmp_path / "run"
     train_sac(tiny_rl_config(steps=103, num_envs=4, seed_steps=48, eval_every=100), out)
-    state, buffer = load_checkpoint(out / "checkpoints")
+    restored = load_checkpoint(out / "checkpoints")
+    state, buffer = restored.state, restored.buffer
     assert state["progress"]["env_steps"] == 103 and buffer.added == buffer.size == 103
     assert state["agent"]["updates"] == 103 - 48  # one per kept transition
     records = read_metrics(out / "metrics.jsonl")
     assert [r["step"] for r in records if "eval/success" in r] == [100, 103]
     # Resumed with more: on from 103, the last step partial again.
     train_sac(tiny_rl_config(steps=110, num_envs=4, seed_steps=48, eval_every=100), out)
-    state, buffer = load_checkpoint(out / "checkpoints")
+    restored = load_checkpoint(out / "checkpoints")
+    state, buffer = restored.state, restored.buffer
     assert state["progress"]["env_steps"] == 110 and buffer.added == 110
     assert json.loads((out / "metadata.json").read_text())["env_steps"] == 110
 
@@ -125,3 +128,13 @@ def test_same_seed_same_run(tmp_path):
     )
     strip = [{k: v for k, v in r.items() if k != "wall_time"} for r in a]
     assert strip == [{k: v for k, v in r.items() if k != "wall_time"} for r in b]
+
+
+def test_a_run_leaves_the_callers_random_state_and_threads_as_they_were(tmp_path):
+    torch.manual_seed(123)
+    expected = torch.rand(3)
+    torch.manual_seed(123)
+    threads = torch.get_num_threads()
+    train_sac(tiny_rl_config(reward="debris_height", steps=120, torch_threads=1), tmp_path / "r")
+    assert torch.equal(torch.rand(3), expected)
+    assert torch.get_num_threads() == threads

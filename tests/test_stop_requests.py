@@ -85,11 +85,12 @@ def test_an_interrupted_rl_run_checkpoints_the_step_it_stopped_at(tmp_path):
     out = tmp_path / "run"
     with terminate_as_interrupt(), pytest.raises(KeyboardInterrupt):
         train_sac(config, out, on_log=sigterm_at_300)
-    state, buffer = load_checkpoint(out / "checkpoints")
+    restored = load_checkpoint(out / "checkpoints")
+    state, buffer = restored.state, restored.buffer
     assert state["progress"]["env_steps"] == 300 and buffer.size == 300  # not 200
     assert json.loads((out / "metadata.json").read_text())["finished"] is False
     train_sac(config, out)
     records = read_metrics(out / "metrics.jsonl")
     assert [r["step"] for r in records if "train/updates" in r] == [100, 200, 300, 400]
-    state, _ = load_checkpoint(out / "checkpoints")
+    state = load_checkpoint(out / "checkpoints").state
     assert state["progress"]["env_steps"] == 400 and state["agent"]["updates"] == 300

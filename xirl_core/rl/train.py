@@ -361,20 +361,39 @@ def train_sac(
     # All three fail before any file is written: the folder is made only under its lock.
     reward = make_reward(config, reward_model, resolve_device(config.device))
     check_run_dir(out_dir, config)
-    with folder_lock(out_dir, "train-rl"):  # one process trains in a folder, to the end
+    device = resolve_device(config.device)
+    # The run seeds torch's global generator (the policy samples from it) and may set the
+    # thread count: both are the caller's again afterwards.
+    rng_devices = [device.index or 0] if device.type == "cuda" else []
+    threads = torch.get_num_threads()
+    with folder_lock(out_dir, "train-rl"), torch.random.fork_rng(devices=rng_devices):
         prepare_run_dir(out_dir, config)
-        if config.torch_threads:
-            torch.set_num_threads(config.torch_threads)
-        run = _Run(config, out_dir, reward, on_log, on_note)
         try:
-            resumed_from = run.progress.env_steps if run.restore() else None
-            if on_start is not None:
-                on_start()
-            if run.finished():
-                return out_dir
-            run.metadata(finished=False, resumed_from=resumed_from)
-            run.train()
-            run.metadata(finished=True, resumed_from=resumed_from)
+            if config.torch_threads:
+                torch.set_num_threads(config.torch_threads)
+            _train(config, out_dir, reward, on_log, on_start, on_note)
         finally:
-            run.close()
+            torch.set_num_threads(threads)
     return out_dir
+
+
+def _train(
+    config: RLConfig,
+    out_dir: Path,
+    reward: RewardSource,
+    on_log: LogCallback | None,
+    on_start: Callable[[], None] | None,
+    on_note: Callable[[str], None] | None,
+) -> None:
+    run = _Run(config, out_dir, reward, on_log, on_note)
+    try:
+        resumed_from = run.progress.env_steps if run.restore() else None
+        if on_start is not None:
+            on_start()
+        if run.finished():
+            return
+        run.metadata(finished=False, resumed_from=resumed_from)
+        run.train()
+        run.metadata(finished=True, resumed_from=resumed_from)
+    finally:
+        run.close()
