@@ -1,11 +1,11 @@
-"""What a demonstrator does once the task is done: step back from the goal.
+"""What a demonstrator does once the task is done: step back, then move anywhere.
 
 A scripted demo stops the moment the last block is in, with the robot at the goal
 zone's edge, and so does every demo's final frame; an encoder can then read "the
 robot is up at the goal" as "done". Recording a few steps more, with the robot
-backing away to a random spot of the lower arena (fingers open), shows the finished
-scene with the robot anywhere, so only the blocks mark it (docs/xmagical.md,
-"Scripted experts").
+backing out and driving to a random spot of the arena (below the blocks or in the
+goal zone among them, fingers open), shows the finished scene with the robot
+anywhere, so only the blocks mark it (docs/experts.md, "After the task").
 """
 
 from __future__ import annotations
@@ -19,15 +19,15 @@ from xmagical.experts.control import Steering, drive_to
 from xmagical.experts.noise import TOP_SPEED_A0
 
 ARRIVED = 0.08  # stand still this close to the chosen spot
-SPOT_X = (-0.7, 0.7)
-SPOT_Y = (-0.8, 0.3)  # below the goal zone (y >= 0.76), clear of the walls
+SPOT_X = (-0.8, 0.8)
+SPOT_Y = (-0.8, 0.95)  # clear of the walls; the goal zone is y >= 0.76
 OPEN = -1.0  # the gripper's third action: fingers open
 BACK_OUT_STEPS = 3
 LET_GO_STEPS = 8  # the gripper stands while its fingers open, or it drags the block out
 
 
 class StepBack(Policy):
-    """Drive (mostly in reverse) to a random spot below the goal, then stand still."""
+    """Back out, drive to a random spot of the arena, then stand still."""
 
     def __init__(self, action_dim: int, steering: Steering | None = None) -> None:
         self.action_dim = action_dim
