@@ -95,10 +95,11 @@ def test_eval_alignment_scenes_on_an_xmagical_dataset(xmagical_goal_run, tmp_pat
     for body, entry in scenes.items():
         worst, best = entry["worst_finished"]["reward"], entry["best_unfinished"]["reward"]
         assert entry["finish_margin"] == pytest.approx(worst - best)
-        rows = [
-            line for line in result.stdout.splitlines() if entry["worst_finished"]["name"] in line
-        ]
-        assert any(f"{entry['finish_margin']:+.3f}" in line and body in line for line in rows)
+        top = entry["best_finished"]["reward"]
+        assert entry["optimum_margin"] == pytest.approx(top - best)
+        shown = (f"{entry['finish_margin']:+.3f}", f"{entry['optimum_margin']:+.3f}", body)
+        rows = result.stdout.splitlines()
+        assert any(all(s in line for s in shown) for line in rows), result.stdout
 
 
 def test_eval_alignment_scenes_need_a_goal_and_xmagical(trained, tiny_dataset, tmp_path):

@@ -191,8 +191,10 @@ def test_report_figure_has_a_readable_title_and_one_legend(sweep_dir, tmp_path, 
     assert texts == ["tcc (2-3 seeds)", "env (3 seeds)"]
 
 
-def _scene_entry(margin: float) -> dict:
+def _scene_entry(margin: float, optimum: float | None = None) -> dict:
+    entry = {"optimum_margin": optimum} if optimum is not None else {}  # older reports: none
     return {
+        **entry,
         "finish_margin": margin,
         "worst_finished": {"name": "3 in, robot aside", "reward": -0.2},
         "best_unfinished": {"name": "2 in, robot parked in the goal zone", "reward": -0.2 - margin},
@@ -210,17 +212,17 @@ def test_report_of_encoders_only_gives_their_tau_and_finish_margins(sweep_dir, t
         report = {
             "holdout": emb,
             "embodiments": {emb: {"cross": {"kendall_tau": 0.8 if emb == "longstick" else 0.5}}},
-            "scenes": {"longstick": _scene_entry(0.1), "gripper": _scene_entry(-0.05)},
+            "scenes": {"longstick": _scene_entry(0.1), "gripper": _scene_entry(-0.05, 0.02)},
         }
         (sweep_dir / cell.path).parent.mkdir(parents=True, exist_ok=True)
         (sweep_dir / cell.path).write_text(json.dumps(report))
     written = write_report(sweep_dir, tmp_path / "r")
     assert [p.name for p in written] == ["encoders.md", "encoders.csv"]
     markdown = (tmp_path / "r" / "encoders.md").read_text()
-    assert "| tcc | longstick | 0.800 | **+0.100** | -0.050 |" in markdown
+    assert "| tcc | longstick | 0.800 | **+0.100** | -0.050 | - |" in markdown
     assert (
-        "| tcc | gripper | 0.500 | +0.100 | **-0.050** | 3 in, robot aside vs 2 in, robot parked"
-        in (markdown)
+        "| tcc | gripper | 0.500 | +0.100 | **-0.050** | +0.020 | 3 in, robot aside vs 2 in, "
+        "robot parked" in markdown
     )
     with open(tmp_path / "r" / "encoders.csv", newline="") as f:
         rows = list(csv.DictReader(f))

@@ -64,6 +64,9 @@ def test_a_reward_for_blocks_in_the_goal_has_a_positive_margin():
         worst, best = entry["worst_finished"], entry["best_unfinished"]
         assert entry["finish_margin"] == pytest.approx(worst["reward"] - best["reward"])
         assert worst["name"].startswith("3 in") and best["name"].startswith("2 in")
+        top = entry["best_finished"]
+        assert entry["optimum_margin"] == pytest.approx(top["reward"] - best["reward"])
+        assert entry["optimum_margin"] >= entry["finish_margin"]
 
 
 def test_a_reward_for_parking_in_the_goal_zone_has_a_negative_margin():
@@ -71,6 +74,8 @@ def test_a_reward_for_parking_in_the_goal_zone_has_a_negative_margin():
     entry = report["mediumstick"]
     assert entry["finish_margin"] < 0
     assert "parked" in entry["best_unfinished"]["name"]
+    # The robot seen in the goal band is all it pays for: finishing adds nothing.
+    assert entry["optimum_margin"] <= 0
     rewards = {s["name"]: s["reward"] for s in entry["scenes"]}
     assert rewards["2 in, robot parked in the goal zone"] > rewards["3 in, robot aside"]
 

@@ -127,16 +127,22 @@ def report_table(report: dict[str, Any]) -> Table:
 
 
 def scenes_table(report: dict[str, Any]) -> Table:
-    table = Table(title="finish margin: worst finished scene minus best unfinished scene")
+    table = Table(
+        title="finish margin: worst finished scene minus best unfinished scene "
+        "(optimum: best finished minus best unfinished)"
+    )
     table.add_column("embodiment")
     table.add_column("margin", justify="right")
+    table.add_column("optimum", justify="right")
     table.add_column("worst finished (3 of 3 in)")
     table.add_column("best unfinished")
     for emb, entry in report["scenes"].items():
         worst, best = entry["worst_finished"], entry["best_unfinished"]
+        optimum = entry.get("optimum_margin")  # absent from reports of earlier versions
         table.add_row(
             emb,
             f"{entry['finish_margin']:+.3f}",
+            "-" if optimum is None else f"{optimum:+.3f}",
             f"{worst['reward']:+.3f} {worst['name']}",
             f"{best['reward']:+.3f} {best['name']}",
         )

@@ -166,8 +166,12 @@ def check_scenes(
     reward: RewardModel, embodiments: list[str], keep_frames: bool = False
 ) -> dict[str, Any]:
     """Per body: every scene's reward, the worst finished and best unfinished scene,
-    and the finish margin (the first minus the second). ``keep_frames``: each scene
-    keeps its render under ``frame`` (for pictures; not JSON)."""
+    and the finish margin (the first minus the second); also the best finished scene
+    and the optimum margin (best finished minus best unfinished: positive when the
+    highest-paid scene is a finished one, what a policy maximising the reward needs,
+    where the finish margin asks that every finished scene beat every unfinished one).
+    ``keep_frames``: each scene keeps its render under ``frame`` (for pictures; not
+    JSON)."""
     size = reward.render_size if isinstance(reward.render_size, int) else reward.image_size
     out: dict[str, Any] = {}
     for emb in embodiments:
@@ -179,10 +183,13 @@ def check_scenes(
         done = [s for s in scenes if s["finished"]]
         undone = [s for s in scenes if not s["finished"]]
         worst = min(done, key=lambda s: s["reward"])
+        top = max(done, key=lambda s: s["reward"])
         best = max(undone, key=lambda s: s["reward"])
         out[emb] = {
             "finish_margin": worst["reward"] - best["reward"],
+            "optimum_margin": top["reward"] - best["reward"],
             "worst_finished": {"name": worst["name"], "reward": worst["reward"]},
+            "best_finished": {"name": top["name"], "reward": top["reward"]},
             "best_unfinished": {"name": best["name"], "reward": best["reward"]},
             "scenes": scenes,
         }

@@ -174,6 +174,7 @@ class EncoderRow:
     tau_cross: float | None
     margins: dict[str, float]
     deciding: dict[str, tuple[str, str]]  # body -> (worst finished, best unfinished) names
+    optimum: float | None = None  # the held-out body's optimum margin (None: not reported)
 
 
 def encoder_rows(plan: Plan) -> list[EncoderRow]:
@@ -196,6 +197,7 @@ def encoder_rows(plan: Plan) -> list[EncoderRow]:
         entry = (report.get("embodiments") or {}).get(holdout) or {}
         tau = (entry.get("cross") or {}).get("kendall_tau")
         scenes = report.get("scenes") or {}
+        optimum = (scenes.get(holdout) or {}).get("optimum_margin")  # newer reports only
         out.append(
             EncoderRow(
                 label,
@@ -206,6 +208,7 @@ def encoder_rows(plan: Plan) -> list[EncoderRow]:
                     b: (v["worst_finished"]["name"], v["best_unfinished"]["name"])
                     for b, v in scenes.items()
                 },
+                None if optimum is None else float(optimum),
             )
         )
     return out
@@ -218,11 +221,15 @@ def encoders_markdown(rows: Sequence[EncoderRow], name: str) -> str:
         "",
         "tau x: Kendall's tau of the held-out body's videos against the other bodies'. "
         "Finish margin: the reward of the worst finished scene minus that of the best "
-        "unfinished one (positive: the reward's optimum is the task); the held-out "
-        "body's in bold, with the scenes that decide it.",
+        "unfinished one (positive: every finished scene is paid more than every unfinished "
+        "one); the held-out body's in bold, with the scenes that decide it. Optimum: the "
+        "held-out body's best finished scene minus its best unfinished one (positive: the "
+        "highest-paid scene is a finished one).",
         "",
-        "| encoder | held out | tau x | " + " | ".join(bodies) + " | deciding scenes (held out) |",
-        "|---|---|---|" + "---|" * len(bodies) + "---|",
+        "| encoder | held out | tau x | "
+        + " | ".join(bodies)
+        + " | optimum (held out) | deciding scenes (held out) |",
+        "|---|---|---|" + "---|" * len(bodies) + "---|---|",
     ]
     for r in rows:
         margins = []
@@ -232,9 +239,9 @@ def encoders_markdown(rows: Sequence[EncoderRow], name: str) -> str:
         worst, best = r.deciding.get(r.holdout or "", ("-", "-"))
         deciding = "-" if worst == "-" else f"{worst} vs {best}"
         tau = "-" if r.tau_cross is None else f"{r.tau_cross:.3f}"
-        lines.append(
-            f"| {r.label} | {r.holdout or '-'} | {tau} | {' | '.join(margins)} | {deciding} |"
-        )
+        optimum = "-" if r.optimum is None else f"{r.optimum:+.3f}"
+        cells = [r.label, r.holdout or "-", tau, *margins, optimum, deciding]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join([*lines, ""])
 
 
