@@ -8,8 +8,8 @@ the same relative path under DEST, and nothing else (no checkpoints, replay buff
 videos or frames). ``rl_cross_embodiment.py --report --out DEST`` and ``xirl report
 DEST`` then work from the copy as from the original.
 
-    python experiments/keep_records.py runs/rl-science docs/records/rl-science
-    python experiments/keep_records.py sweeps/cpu-full docs/records/cpu-full --done-only
+    python experiments/keep_records.py runs/rl-science records/rl-science
+    python experiments/keep_records.py sweeps/cpu-full records/cpu-full --done-only
 
 ``--done-only`` (a sweep folder only) leaves out the records of cells that are not done
 yet: a live sweep's RL run copied half way would draw as a short curve among whole ones
