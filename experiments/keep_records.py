@@ -1,11 +1,14 @@
 """Copy the text records of run folders (or a sweep) into the repository, to keep them.
 
 Science runs live in ignored folders (``runs/``, ``sweeps/``) on the machine that made
-them; a machine that is lost takes their curves with it. The records are small (a
-250k-step RL run's ``metrics.jsonl`` is tens of kB) and are all the reports read: this
-copies every ``.json``, ``.jsonl``, ``.yaml``, ``.md`` and ``.csv`` file under SOURCE to
-the same relative path under DEST, and nothing else (no checkpoints, replay buffers,
-videos or frames). ``rl_cross_embodiment.py --report --out DEST`` and ``xirl report
+them; a machine that is lost takes their curves with it. The records are small and are
+all the reports read: this copies every ``.json``, ``.jsonl``, ``.yaml``, ``.md`` and
+``.csv`` file under SOURCE to the same relative path under DEST, and nothing else (no
+checkpoints, replay buffers, videos or frames). Of an RL run's ``metrics.jsonl`` it keeps
+the evaluation lines only (those with an ``eval/`` key: ``eval/success`` against
+``step``, and ``wall_time``), the lines the reports and figures read; the ``train/``
+line logged every 1000 steps is left out (it made a 500k-step run's file 235 kB, its
+evaluations 14 kB). ``rl_cross_embodiment.py --report --out DEST`` and ``xirl report
 DEST`` then work from the copy as from the original.
 
     python experiments/keep_records.py runs/rl-science records/rl-science
@@ -52,6 +55,26 @@ def records_under(source: Path) -> list[Path]:
     return sorted(found)
 
 
+def kept_bytes(rel: Path, data: bytes) -> bytes:
+    """What is kept of the record ``rel`` read as ``data``: an RL run's ``metrics.jsonl``
+    (one with an evaluation line) keeps its evaluation lines only, as they were written;
+    every other record (a pretraining's ``metrics.jsonl``, whose ``valid/`` lines the
+    reports read, included) is kept whole."""
+    if rel.name != "metrics.jsonl":
+        return data
+    lines = data.decode("utf-8").splitlines(keepends=True)
+    evals = [line for line in lines if _is_evaluation(line)]
+    return "".join(evals).encode("utf-8") if evals else data
+
+
+def _is_evaluation(line: str) -> bool:
+    try:
+        record = json.loads(line)
+    except json.JSONDecodeError:
+        return False  # a torn last line of a run still writing
+    return isinstance(record, dict) and any(k.startswith("eval/") for k in record)
+
+
 def left_as_kept(sweep: Path, dest: Path) -> list[Path]:
     """The folders and records, relative to ``sweep``, that ``--done-only`` does not copy:
     those of its cells without a done record (running, interrupted, failed or not
@@ -76,9 +99,10 @@ def left_as_kept(sweep: Path, dest: Path) -> list[Path]:
 
 
 def keep_records(source: Path, dest: Path, done_only: bool = False) -> list[Path]:
-    """Copy the records of ``source`` to ``dest`` (each file renamed into place whole);
-    returns the relative paths copied. A record that is being written (a run's
-    ``metrics.jsonl``) is copied as it is now; copying again later brings it up to date.
+    """Copy the records of ``source`` to ``dest`` (each file renamed into place whole, as
+    ``kept_bytes`` keeps it); returns the relative paths copied. A record that is being
+    written (a run's ``metrics.jsonl``) is copied as it is now; copying again later brings
+    it up to date.
     ``done_only``: ``source`` is a sweep, and only its done cells' records not yet kept
     are copied (``left_as_kept``)."""
     skipped = left_as_kept(source, dest) if done_only else []
@@ -86,7 +110,7 @@ def keep_records(source: Path, dest: Path, done_only: bool = False) -> list[Path
     for rel in records_under(source):
         if any(rel.is_relative_to(folder) for folder in skipped):
             continue
-        data = (source / rel).read_bytes()
+        data = kept_bytes(rel, (source / rel).read_bytes())
         target = dest / rel
         if target.is_file() and target.read_bytes() == data:
             continue

@@ -150,10 +150,29 @@ def test_keep_records_copies_the_text_records_only_and_the_report_reads_the_copy
     ]
     assert {p.name for p in dest.rglob("*") if p.is_file()} == {"config.yaml", "metrics.jsonl"}
     assert keep.keep_records(src, dest) == []  # nothing new
-    write_lines(src / "tcc-longstick-s0" / "metrics.jsonl", [*evals, {"step": 15000}])
+    train = {"step": 15000, "train/updates": 5000, "wall_time": 9.0}
+    write_lines(src / "tcc-longstick-s0" / "metrics.jsonl", [*evals, train])
+    assert keep.keep_records(src, dest) == []  # a train line is not kept
+    more = {"step": 15000, "eval/success": 1.0, "wall_time": 9.5}
+    write_lines(src / "tcc-longstick-s0" / "metrics.jsonl", [*evals, train, more])
     assert keep.keep_records(src, dest) == [Path("tcc-longstick-s0/metrics.jsonl")]
+    kept = (dest / "tcc-longstick-s0" / "metrics.jsonl").read_text().splitlines()
+    assert [json.loads(line) for line in kept] == [*evals, more]
     table = rl.report(argparse.Namespace(out=dest, embodiment="longstick"))
-    assert "| tcc" in table and "10,000" in table
+    assert "| tcc" in table and "15,000" in table
+
+
+def test_keep_records_keeps_a_pretrainings_metrics_and_a_run_not_evaluated_yet_whole(tmp_path):
+    keep = load("keep_records")
+    src, dest = tmp_path / "runs", tmp_path / "kept"
+    pretrain = [{"iter": 10, "train/loss": 1.0}, {"iter": 10, "valid/tau/gripper": 0.5}]
+    write_lines(src / "tcc-holdout-gripper" / "metrics.jsonl", pretrain)
+    early = [{"step": 1000, "train/updates": 0, "wall_time": 1.0}]
+    write_lines(src / "env-gripper-s0" / "metrics.jsonl", early)
+    keep.keep_records(src, dest)
+    for folder in ("tcc-holdout-gripper", "env-gripper-s0"):
+        kept = dest / folder / "metrics.jsonl"
+        assert kept.read_bytes() == (src / folder / "metrics.jsonl").read_bytes()
 
 
 def test_keep_records_done_only_leaves_out_the_cells_of_a_sweep_not_done_yet(tmp_path):
