@@ -234,6 +234,7 @@ def test_a_run_folder_written_before_the_unet_resumes_with_its_pooled_decoder(
     path = old / rf.CONFIG_FILE
     saved = yaml.safe_load(path.read_text())
     assert saved["loss"].pop("decoder") == "pooled"
+    assert saved["data"].pop("short_videos") == "cut"  # a later setting, absent then too
     path.write_text(yaml.safe_dump(saved, sort_keys=False))
 
     loaded = PretrainConfig.load_yaml(path)
