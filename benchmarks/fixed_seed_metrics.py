@@ -22,9 +22,9 @@ from xirl_core.config import CollectConfig, PretrainConfig
 from xirl_core.config.rl import RLConfig
 from xirl_core.data import collect_dataset
 from xirl_core.io import read_jsonl
+from xirl_core.pretrain import pretrain
 from xirl_core.reward import embed_goal
 from xirl_core.rl import train_sac
-from xirl_core.train import pretrain
 
 TIMING = ("time", "wall", "_per_", "per_s", "/s", "data_share", "updates_per")
 

@@ -26,8 +26,8 @@ import numpy as np
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.errors import RunError
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
 
 
 def run_config(args: argparse.Namespace, size: int) -> PretrainConfig:

@@ -29,8 +29,8 @@ from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.data.frame_cache import CachedVideo, FrameCache
 from xirl_core.data.samplers import make_frame_sampler, sample_videos
 from xirl_core.models.precision import FastEncoder, resolve_precision
-from xirl_core.train.batches import BatchSource, gather_batch
-from xirl_core.train.factory import (
+from xirl_core.pretrain.batches import BatchSource, gather_batch
+from xirl_core.pretrain.factory import (
     build_algorithm,
     build_augment,
     build_encoder,

@@ -26,8 +26,8 @@ from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.models.embedder import Embedder
 from xirl_core.preprocess import preprocess_frames
+from xirl_core.pretrain.factory import build_encoder
 from xirl_core.reward.model import GoalDistanceReward
-from xirl_core.train.factory import build_encoder
 
 RENDER_SIZE = {"cpu": 96, "paper": 384}
 ROUNDS = 3

@@ -43,9 +43,9 @@ from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.config.rl import SAC_PRESETS, SACConfig, rl_preset
 from xirl_core.models.embedder import Embedder
 from xirl_core.models.precision import FastEncoder, cpu_has_bf16_units
+from xirl_core.pretrain.factory import build_encoder
 from xirl_core.reward.model import GoalDistanceReward
 from xirl_core.rl import ReplayBuffer, make_agent, resolve_device, train_sac
-from xirl_core.train.factory import build_encoder
 
 OBS_DIM, ACTION_DIM = 48, 2  # mediumstick: 3 stacked 16-dim states
 EMBODIMENT = "mediumstick"

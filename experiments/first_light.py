@@ -38,8 +38,8 @@ from xirl_core.data import collect_dataset  # noqa: E402
 from xirl_core.data.dataset import list_videos  # noqa: E402
 from xirl_core.evaluation.reward_check import correlations, demo_frames, noisy_rollouts  # noqa: E402
 from xirl_core.io import atomic_write_bytes  # noqa: E402
+from xirl_core.pretrain import pretrain, write_untrained_run  # noqa: E402
 from xirl_core.reward import embed_goal, load_reward  # noqa: E402
-from xirl_core.train.pretrain import pretrain, write_untrained_run  # noqa: E402
 
 HOLDOUT = "mediumstick"
 IMAGE_SIZE = 64

@@ -23,8 +23,8 @@ import xmagical
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.io import atomic_write_bytes
-from xirl_core.train import pretrain, write_untrained_run
-from xirl_core.train import run_folder as rf
+from xirl_core.pretrain import pretrain, write_untrained_run
+from xirl_core.pretrain import run_folder as rf
 
 EMBODIMENTS = xmagical.EMBODIMENT_NAMES
 EVAL_VIDEOS = 20

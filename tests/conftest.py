@@ -172,7 +172,7 @@ def xmagical_goal_run(tmp_path_factory) -> Path:
 
     from xirl_cli.main import app
     from xirl_core.config.pretrain import PretrainConfig
-    from xirl_core.train import pretrain
+    from xirl_core.pretrain import pretrain
 
     folder = tmp_path_factory.mktemp("xmagical-run")
     data = folder / "ds"

@@ -15,10 +15,10 @@ from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.errors import RunError
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
 from xirl_core.reward import embed_goal, load_reward
 from xirl_core.rl.reward_choice import reward_layer
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
 
 
 def imagenet_like(seed: int) -> dict[str, torch.Tensor]:

@@ -29,10 +29,10 @@ from xirl_core.errors import RunError, XirlError
 from xirl_core.losses.lifs import invariance_loss, lifs_loss
 from xirl_core.models.encoders import ENCODERS
 from xirl_core.models.precision import FastEncoder
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain.factory import build_algorithm, build_encoder
 from xirl_core.reward import embed_goal, load_reward
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
-from xirl_core.train.factory import build_algorithm, build_encoder
 
 
 def first_stage_weight(encoder: torch.nn.Module) -> torch.Tensor:

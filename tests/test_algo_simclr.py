@@ -19,10 +19,10 @@ from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.errors import XirlError
 from xirl_core.losses.simclr import nt_xent_loss
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
-from xirl_core.train.batches import BatchSource
-from xirl_core.train.factory import build_augment
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain.batches import BatchSource
+from xirl_core.pretrain.factory import build_augment
 
 
 def test_loss_of_hand_made_views():

@@ -13,8 +13,8 @@ from test_algo_registry import (
 
 from xirl_core.errors import XirlError
 from xirl_core.losses.tcn import draw_negatives, tcn_loss
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
 
 # Six unit vectors: frames 0-1 at (1, 0), 2-3 at (0.6, 0.8), 4-5 at (0, 1).
 SIX = torch.tensor([[1.0, 0.0], [1.0, 0.0], [0.6, 0.8], [0.6, 0.8], [0.0, 1.0], [0.0, 1.0]])

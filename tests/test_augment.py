@@ -22,7 +22,7 @@ from xirl_core.data.augment import (
     resized_crop,
     rgb_to_gray,
 )
-from xirl_core.train.factory import build_augment
+from xirl_core.pretrain.factory import build_augment
 
 
 def rgb_to_hsv(video: torch.Tensor) -> torch.Tensor:

@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data import frames as codec
-from xirl_core.train import run_folder as rf
+from xirl_core.pretrain import run_folder as rf
 
 TINY = [*tiny_pretrain_args(16), "--max-iters", "2"]
 

@@ -13,8 +13,8 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.evaluation.encoder_report import evaluate_encoder
+from xirl_core.pretrain import pretrain
 from xirl_core.reward.model import MIN_SEPARATION
-from xirl_core.train import pretrain
 
 
 @pytest.fixture(scope="module")
@@ -115,7 +115,7 @@ def collapsed(tiny_dataset, tmp_path):
     """A run whose encoder maps every frame to about one point: its head's weights are
     1e-6 of what they were, so every embedding is the head's bias give or take 1e-7
     (how a collapsed run ends: its weights decayed to ~0 before its bias did)."""
-    from xirl_core.train import run_folder as rf
+    from xirl_core.pretrain import run_folder as rf
 
     run = pretrain(tiny_config(tiny_dataset, max_iters=1), tmp_path / "collapsed")
     path = rf.model_checkpoint(run)

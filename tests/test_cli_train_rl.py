@@ -11,9 +11,9 @@ from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.config.rl import RLConfig
+from xirl_core.pretrain import write_untrained_run
 from xirl_core.reward import embed_goal
 from xirl_core.rl import read_metrics
-from xirl_core.train import write_untrained_run
 
 TINY = [
     "--steps", "48",

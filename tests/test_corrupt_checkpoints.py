@@ -18,12 +18,12 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.errors import CorruptCheckpointError
 from xirl_core.io import read_jsonl
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
 from xirl_core.reward import embed_goal, load_reward
 from xirl_core.rl import checkpoint as rl_checkpoint
 from xirl_core.rl import train_sac
 from xirl_core.rl.buffer import ReplayBuffer
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
 
 
 def truncate(path) -> None:

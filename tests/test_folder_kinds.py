@@ -13,10 +13,10 @@ from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.folder_kinds import DATASET, PRETRAINING_RUN, RL_RUN, SWEEP, folder_kind
+from xirl_core.pretrain import write_untrained_run
 from xirl_core.rl import train_sac
 from xirl_core.sweep import build_plan, load_grid
 from xirl_core.sweep.plan import write_plan
-from xirl_core.train import write_untrained_run
 
 RL_NEEDS_PRETRAINING = "{rl} is an RL run; this needs a pretraining run (made by `xirl pretrain`)"
 PRETRAINING_NEEDS_RL = "{pre} is a pretraining run; this needs an RL run (made by `xirl train-rl`)"

@@ -28,9 +28,10 @@ from xirl_core.folder_lock import (
     has_entries,
     wait_unlocked,
 )
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain.trainer import _Trainer
 from xirl_core.sweep.runner import LOCK_NAME as SWEEP_LOCK
-from xirl_core.train import run_folder as rf
-from xirl_core.train.pretrain import _Trainer, pretrain
 
 pytest.importorskip("fcntl")  # no lock where there is no flock (Windows)
 

@@ -16,10 +16,10 @@ from xirl_cli.main import app
 from xirl_core.algos import ALGORITHMS
 from xirl_core.algos.base import VideoBatch
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
-from xirl_core.train.factory import build_algorithm
-from xirl_core.train.learning_check import (
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain.factory import build_algorithm
+from xirl_core.pretrain.learning_check import (
     MIN_SPREAD,
     LearningCheck,
     embedding_spread,
@@ -104,7 +104,7 @@ SCRIPTED = {0: 1.0, 3: 0.97, 6: 0.96, 9: 0.5, 12: 0.6, 15: 0.55, 18: 0.4}
 
 @pytest.fixture
 def scripted(monkeypatch):
-    from xirl_core.train.pretrain import _Trainer
+    from xirl_core.pretrain.trainer import _Trainer
 
     monkeypatch.setattr(
         _Trainer,

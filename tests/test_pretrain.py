@@ -19,10 +19,10 @@ from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.errors import DatasetError, RunError, XirlError
-from xirl_core.train import pretrain, training_embodiments, write_untrained_run
-from xirl_core.train import run_folder as rf
-from xirl_core.train.batches import BatchSource, fixed_batches
-from xirl_core.train.factory import build_algorithm, build_augment, build_encoder
+from xirl_core.pretrain import pretrain, training_embodiments, write_untrained_run
+from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain.batches import BatchSource, fixed_batches
+from xirl_core.pretrain.factory import build_algorithm, build_augment, build_encoder
 
 CPU = torch.device("cpu")
 TIMING = ("time_s", "train/s_per_iter", "train/data_share")  # differ run to run
@@ -173,7 +173,7 @@ KILLABLE_RUN = """
 import sys, time
 from pathlib import Path
 from xirl_core.config.pretrain import PretrainConfig
-from xirl_core.train import pretrain
+from xirl_core.pretrain import pretrain
 config = PretrainConfig.load_yaml(Path(sys.argv[1]))
 pretrain(config, Path(sys.argv[2]), on_log=lambda record: time.sleep(0.3))
 """
@@ -343,7 +343,7 @@ SCRIPTED_LOSSES = {0: 1.0, 3: 0.5, 6: 0.7, 9: 0.4, 12: 0.6, 15: 0.45, 18: 0.1}
 
 @pytest.fixture
 def scripted_valid_loss(monkeypatch):
-    from xirl_core.train.pretrain import _Trainer
+    from xirl_core.pretrain.trainer import _Trainer
 
     monkeypatch.setattr(
         _Trainer, "_evaluate", lambda self: {"valid/loss": SCRIPTED_LOSSES[self.iteration]}

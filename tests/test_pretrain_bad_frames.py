@@ -15,8 +15,8 @@ from xirl_cli.main import app
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.errors import DatasetError
 from xirl_core.io import is_temp_name
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
 
 TINY = tiny_pretrain_args(32, "model.encoder=small_cnn", "train.eval_videos=2")
 

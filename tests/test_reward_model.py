@@ -12,6 +12,8 @@ from test_pretrain import tiny_config  # noqa: E402 (tests share the tiny config
 from xirl_core import load_reward as lazily_exported
 from xirl_core.data import list_videos
 from xirl_core.errors import FramesError, RewardError
+from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain import write_untrained_run
 from xirl_core.reward import (
     GOAL_FILE,
     REWARD_FILE,
@@ -19,8 +21,6 @@ from xirl_core.reward import (
     embed_video,
     load_reward,
 )
-from xirl_core.train import run_folder as rf
-from xirl_core.train import write_untrained_run
 
 
 @pytest.fixture(scope="module")

@@ -13,11 +13,11 @@ from conftest import tiny_rl_config
 from test_pretrain import tiny_config
 
 from xirl_cli.runs import terminate_as_interrupt
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain import run_folder as rf
 from xirl_core.rl import read_metrics, train_sac
 from xirl_core.rl.checkpoint import load_checkpoint
 from xirl_core.stop_requests import stop_requests
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
 
 
 @pytest.fixture

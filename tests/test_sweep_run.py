@@ -15,8 +15,8 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.io import read_jsonl
+from xirl_core.pretrain import pretrain
 from xirl_core.sweep import build_plan, load_grid, read_plan
-from xirl_core.train import pretrain
 
 pytestmark = pytest.mark.slow  # whole sweeps of the tiny grid, locally and on Ray
 

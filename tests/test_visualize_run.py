@@ -21,8 +21,8 @@ from xirl_core.config import PretrainConfig
 from xirl_core.data import frames as codec
 from xirl_core.data.video_input import distinct_labels, load_video
 from xirl_core.errors import DatasetError, XirlError
+from xirl_core.pretrain import write_untrained_run
 from xirl_core.reward import embed_goal, load_reward
-from xirl_core.train import write_untrained_run
 from xirl_core.viz.alignment_video import nearest_neighbours, side_by_side_frames
 from xirl_core.viz.embedding_plots import pca_2d, tsne_2d
 from xirl_core.viz.reward_plots import (

@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from xirl_cli.errors import user_errors
 from xirl_cli.main import app
-from xirl_core.train import pretrain
+from xirl_core.pretrain import pretrain
 
 
 def invoke(*args: str):

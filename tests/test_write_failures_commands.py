@@ -16,8 +16,8 @@ from write_faults import WriteFault, one_error_line
 
 from xirl_cli.main import app
 from xirl_core.io import read_jsonl
+from xirl_core.pretrain import pretrain
 from xirl_core.reward import embed_goal
-from xirl_core.train import pretrain
 
 COLLECT = ["--image-size", "32", "--policy", "random", "--max-steps", "4", "--num-demos", "3"]
 REFUSALS = [(errno.EROFS, "Read-only file system"), (errno.EACCES, "Permission denied")]

@@ -18,7 +18,6 @@ _LAZY = {
     "embed_goal": "xirl_core.reward",
     "embed_video": "xirl_core.reward",
     "RewardModel": "xirl_core.reward",
-    "pretrain": "xirl_core.train",
     "preprocess_frames": "xirl_core.preprocess",
 }
 

@@ -177,7 +177,7 @@ def pretrain(
         run_dir = out if out is not None else default_out(config)
         refuse_existing(run_dir, resume)
         progress = PretrainProgress(config, console)
-        from xirl_core.train import pretrain as run_pretrain  # torch loads only now
+        from xirl_core.pretrain import pretrain as run_pretrain  # torch loads only now
 
         # Once the cheap checks passed (a refused run prints its error only), before the
         # frames are decoded: slow on a large dataset, so the user sees what is under way;
@@ -196,8 +196,8 @@ def pretrain(
 def print_summary(run_dir: Path, config: PretrainConfig) -> None:
     """The last validation figures, the warning of a run that is not learning, and the
     next command."""
-    from xirl_core.train import run_folder as rf
-    from xirl_core.train.learning_check import warning_line
+    from xirl_core.pretrain import run_folder as rf
+    from xirl_core.pretrain.learning_check import warning_line
 
     evals = [r for r in rf.read_metrics(run_dir) if any(k.startswith("valid/") for k in r)]
     typer.echo(f"run folder: {run_dir}")

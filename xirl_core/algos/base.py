@@ -4,7 +4,7 @@
 forward pass, with the encoder in training mode so BatchNorm normalises over all of them
 (as the reference, docs/design/method.md, "Encoder"), reshapes to (B, T, D) and hands
 that to the one hook a subclass fills, ``_loss``. The trainer
-(``xirl_core.train.pretrain``) never knows which algorithm it runs; what an algorithm
+(``xirl_core.pretrain.trainer``) never knows which algorithm it runs; what an algorithm
 needs of it is declared here, as class attributes it reads:
 
 | attribute | default | what the trainer does with it |
@@ -119,7 +119,7 @@ class Algorithm(abc.ABC):
         """The loss of ``batch`` for an embedding that tells no frame from another (every
         frame at the origin): where a run that learns nothing stays (TCC: uniform
         matching), so validation can say when a run is still there
-        (``xirl_core.train.learning_check``). None for an algorithm whose loss also
+        (``xirl_core.pretrain.learning_check``). None for an algorithm whose loss also
         needs the encoder's features (LIFS's reconstruction): it has no such value."""
         if self.uses_features:
             return None

@@ -5,7 +5,7 @@ The run is written like any other (config, metadata, one checkpoint of the weigh
 validation figures at iteration 0) so embed-goal, eval-alignment, visualize and train-rl
 take it as they take a trained run. Random weights would not be this baseline, so a
 missing ImageNet checkpoint stops the run before anything is written
-(``xirl_core.train.pretrain``).
+(``xirl_core.pretrain.checks``).
 """
 
 from __future__ import annotations

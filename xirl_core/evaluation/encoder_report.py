@@ -35,9 +35,9 @@ from xirl_core.evaluation.reward_check import correlations, demo_frames, noisy_r
 from xirl_core.evaluation.scenes import check_scenes
 from xirl_core.io import atomic_write_json
 from xirl_core.models.embedder import Embedder
+from xirl_core.pretrain import run_folder as rf
 from xirl_core.reward.goal import REWARD_FILE
 from xirl_core.reward.model import RewardModel, load_reward
-from xirl_core.train import run_folder as rf
 
 ProgressCallback = Callable[[str], None]
 

@@ -8,8 +8,8 @@ import numpy as np
 import torch
 
 from xirl_core.models.embedder import Embedder
+from xirl_core.pretrain.run_folder import load_embedder
 from xirl_core.reward.model import RewardModel
-from xirl_core.train.run_folder import load_embedder
 
 
 def embed_video(

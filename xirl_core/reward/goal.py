@@ -33,9 +33,9 @@ from xirl_core.errors import DatasetError, RewardError
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.io import atomic_write_json, file_sha256
 from xirl_core.preprocess import resize_frames
+from xirl_core.pretrain import run_folder as rf
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION
 from xirl_core.reward.model import REWARD_KINDS
-from xirl_core.train import run_folder as rf
 
 __all__ = ["GOAL_FILE", "REWARD_FILE", "describe_reward", "embed_goal", "file_sha256"]
 

@@ -36,9 +36,9 @@ from xirl_core.errors import RewardError
 from xirl_core.folder_kinds import PRETRAINING_RUN, refuse_other_kind
 from xirl_core.io import atomic_write_bytes, file_sha256, load_npy, npy_bytes
 from xirl_core.models.embedder import Embedder
+from xirl_core.pretrain import run_folder as rf
 from xirl_core.reward.distances import DISTANCES
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE
-from xirl_core.train import run_folder as rf
 
 RenderSize = int | tuple[int, int] | None
 

@@ -65,9 +65,9 @@ def reward_layer(
 
 
 def _check_run(run: Path, algo: str, embodiment: str) -> None:
+    from xirl_core.pretrain import run_folder as rf
     from xirl_core.reward.goal import REWARD_FILE
     from xirl_core.reward.model import check_reward
-    from xirl_core.train import run_folder as rf
 
     make = f"`xirl pretrain --holdout {embodiment} --algo {algo} --out {run}`"
     if not (run / rf.CONFIG_FILE).is_file():

@@ -109,8 +109,8 @@ class PretrainStage(Stage):
 
     def run(self, task: dict[str, Any], say: Say) -> dict[str, Any]:
         from xirl_core.config.pretrain import PretrainConfig
-        from xirl_core.train import pretrain
-        from xirl_core.train import run_folder as rf
+        from xirl_core.pretrain import pretrain
+        from xirl_core.pretrain import run_folder as rf
 
         run = Path(task["path"])
         pretrain(

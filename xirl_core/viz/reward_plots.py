@@ -34,8 +34,8 @@ from xirl_core.data.video_input import VideoInput, distinct_labels, load_video  
 from xirl_core.devices import resolve_device  # noqa: E402
 from xirl_core.errors import RunError, XirlError  # noqa: E402
 from xirl_core.io import check_writable, temp_sibling  # noqa: E402
+from xirl_core.pretrain import run_folder as rf  # noqa: E402
 from xirl_core.reward import RewardModel, load_reward  # noqa: E402
-from xirl_core.train import run_folder as rf  # noqa: E402
 
 BATCH_FRAMES = 256
 DPI = 120

@@ -2,7 +2,7 @@
 
 A run can finish its iterations having learned nothing: every frame embedded to about
 one point (docs/pretrain.md, "A run that learns nothing"). Its figures then say so in
-one of two ways, each cheap to measure at an evaluation (``xirl_core.train.validation``):
+one of two ways, each cheap to measure at an evaluation (``xirl_core.pretrain.validation``):
 
 - ``valid/loss`` is still within ``TRIVIAL_TOLERANCE`` of ``valid/trivial_loss``, the
   loss of an embedding that tells no frame from another (``Algorithm.trivial_loss``;

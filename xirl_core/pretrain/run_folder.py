@@ -31,7 +31,7 @@ from xirl_core.errors import CorruptCheckpointError, RunError
 from xirl_core.folder_kinds import PRETRAINING_RUN, refuse_other_kind
 from xirl_core.io import atomic_write_bytes, atomic_write_json, read_jsonl
 from xirl_core.models.embedder import Embedder
-from xirl_core.train.factory import build_encoder
+from xirl_core.pretrain.factory import build_encoder
 
 CONFIG_FILE = "config.yaml"
 METADATA_FILE = "metadata.json"

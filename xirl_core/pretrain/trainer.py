@@ -4,18 +4,17 @@ One shared loop for every algorithm (``xirl_core.algos``): draw a batch (videos 
 across the training embodiments, the algorithm's frame sampler, per-video
 augmentation), ``algorithm.compute_loss`` with the encoder in training mode, an Adam
 step on the encoder and the algorithm's own modules. The run folder
-(``xirl_core.train.run_folder``) gets the resolved config, the metadata, a metrics
+(``xirl_core.pretrain.run_folder``) gets the resolved config, the metadata, a metrics
 record every ``log_every`` iterations (``train/loss``, the mean since the last record)
 and every ``eval_every`` (``valid/loss`` on fixed un-augmented valid batches, encoder
 in eval mode), and a checkpoint every ``checkpoint_every`` and at the end.
 
-Early stopping (``train.early_stopping_patience``): after each evaluation, a new lowest
-``valid/loss`` is written to ``checkpoints/best.pt`` (the run's model from then on);
-``patience`` evaluations in a row without one end the training there. The count is in
-the checkpoint, so a resumed run stops where an uninterrupted one does. An evaluation
-that says the encoder is not learning (``xirl_core.train.learning_check``) is never a
-best; from ``train.learning_check_after`` on, it also gets one warning line (when the
-run turns so), and the verdict goes into metadata.json (``learning_check``).
+Early stopping (``train.early_stopping_patience``, ``early_stopping.py``): a new lowest
+``valid/loss`` is the run's model (``checkpoints/best.pt``); ``patience`` evaluations
+in a row without one end the training. An evaluation that says the encoder is not
+learning (``xirl_core.pretrain.learning_check``) is never a best; from
+``train.learning_check_after`` on, it also gets one warning line (when the run turns
+so), and the verdict goes into metadata.json (``learning_check``, ``metadata.py``).
 
 An algorithm that does not train (``Algorithm.trains`` False: ImageNet features) gets
 a run of zero iterations whose one checkpoint holds its initial weights; ImageNet
@@ -31,16 +30,10 @@ next record is the uninterrupted run's too (timings aside).
 A folder holding a run with other settings is refused (``max_iters``, the device and
 the logging cadence may change; ``RESUMABLE_FIELDS``).
 
-Nothing is written before every input has been read: the cheap checks
-(``_preflight``), then the checkpoint or initial weights and the frames
-(``_Trainer.prepare``, decoding once), and only then the folder. A bad input of any
-kind, a corrupt frame included, leaves a new run's folder unmade and a resumed run's
-files as they were, so the corrected command runs in the same folder.
-
-One process at a time trains in a folder: it is claimed under its lock
-(``xirl_core.folder_lock``), held to the end of training. A folder another process
-holds is refused among the cheap checks already (no decoding first), and again, with
-the folder checked anew, when it is claimed.
+Nothing is written before every input has been read (``checks.py``: the cheap checks,
+then ``_Trainer.prepare``), so a bad input leaves the folder as it was. One process at
+a time trains in a folder: it is claimed under its lock (``xirl_core.folder_lock``),
+held to the end of training.
 """
 
 from __future__ import annotations
@@ -48,47 +41,40 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import platform
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
-from xirl_core import __version__
-from xirl_core.algos import ALGORITHMS
 from xirl_core.algos.base import Algorithm
-from xirl_core.config.base import absolute_paths, settings_diff
+from xirl_core.config.base import absolute_paths
 from xirl_core.config.pretrain import PretrainConfig
-from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
 from xirl_core.data.frame_cache import FrameCache
-from xirl_core.data.manifest import manifest_path, read_manifest
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.devices import resolve_device
-from xirl_core.errors import DatasetError, RunError
-from xirl_core.folder_lock import check_unlocked, folder_lock, has_entries
-from xirl_core.io import file_sha256
+from xirl_core.errors import RunError
+from xirl_core.folder_lock import folder_lock
 from xirl_core.models.precision import FastEncoder, resolve_precision
-from xirl_core.models.resnet import find_imagenet_checkpoint
-from xirl_core.stop_requests import StopRequest, stop_requests
-from xirl_core.train import run_folder as rf
-from xirl_core.train.batches import BatchSource
-from xirl_core.train.factory import (
+from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain.batches import BatchSource
+from xirl_core.pretrain.checks import check_folder, preflight, training_embodiments
+from xirl_core.pretrain.early_stopping import EarlyStopping
+from xirl_core.pretrain.factory import (
     build_algorithm,
     build_augment,
     build_encoder,
     build_optimizer,
     init_weights_note,
     initialise_encoder,
-    missing_imagenet_checkpoint,
 )
-from xirl_core.train.learning_check import LearningCheck, not_learning
-from xirl_core.train.validation import Validator
-from xirl_core.versioning import code_version
+from xirl_core.pretrain.learning_check import LearningCheck, not_learning
+from xirl_core.pretrain.log_window import LogWindow
+from xirl_core.pretrain.metadata import now, run_metadata
+from xirl_core.pretrain.validation import Validator
+from xirl_core.stop_requests import StopRequest, stop_requests
 
 LogCallback = Callable[[dict[str, Any]], None]
 NoteCallback = Callable[[str], None]
@@ -113,7 +99,7 @@ def pretrain(
     """
     run = Path(out_dir)
     config = absolute_paths(config)  # the stored config reads the same from anywhere
-    _preflight(config, run)
+    preflight(config, run)
     if on_start is not None:
         on_start()
     threads = config.train.num_threads or len(os.sched_getaffinity(0))
@@ -138,120 +124,18 @@ def write_untrained_run(config: PretrainConfig, out_dir: Path) -> Path:
     return pretrain(PretrainConfig.model_validate(untrained.to_dict()), out_dir)
 
 
-def training_embodiments(config: PretrainConfig) -> list[str]:
-    """``data.embodiments``, or every embodiment of the train split but the holdout."""
-    data = config.data
-    if data.embodiments:
-        return list(data.embodiments)
-    present = list_embodiments(data.root, "train")
-    chosen = [e for e in present if e != data.holdout]
-    if not chosen:
-        raise DatasetError(
-            f"no embodiment to train on in {data.root / 'train'} "
-            f"(has: {', '.join(present) or 'none'}; holdout: {data.holdout})"
-        )
-    return chosen
-
-
-# -- internals -------------------------------------------------------------------------
-def _preflight(config: PretrainConfig, run: Path) -> None:
-    """The checks a bad input fails, before anything is written to the run folder: an
-    input error leaves no folder behind (nor a changed config.yaml in a resumed one),
-    so the corrected command can use the same folder. Only decoding the frames, too
-    slow to do twice, comes after (``_Trainer.prepare``, still before the folder is
-    written)."""
-    resolve_device(config.train.device)
-    _check_holdout(config)
-    embodiments = training_embodiments(config)
-    root = config.data.root
-    videos = list_videos(root, "train", embodiments)
-    if not videos:
-        raise DatasetError(f"no training videos of {embodiments} in {root}")
-    batch = config.data.videos_per_batch
-    if config.train.max_iters > 0 and len(videos) < batch:
-        raise DatasetError(
-            f"a batch holds data.videos_per_batch={batch} distinct videos, but "
-            f"{root / 'train'} has {len(videos)} of {embodiments}; lower "
-            f"data.videos_per_batch (at least 2) or train on more videos"
-        )
-    read_manifest(root)  # a broken dataset.json would fail at the metadata, later
-    imagenet = (
-        find_imagenet_checkpoint(config.model.weights) if config.model.init == "imagenet" else None
-    )
-    if imagenet is not None and rf.latest_checkpoint(run) is None:
-        # Reads (and checks) the file the trainer will load (a resume loads none), so a bad
-        # one fails here; under its own RNG state, so the caller's is untouched.
-        with torch.random.fork_rng(devices=[]):
-            initialise_encoder(build_encoder(config.model), config.model)
-    algorithm = ALGORITHMS[config.algo]
-    if not algorithm.trains and config.model.init == "imagenet" and imagenet is None:
-        raise RunError(
-            f"algorithm {config.algo} uses ImageNet weights as they are: "
-            f"{missing_imagenet_checkpoint()} (nothing is downloaded)"
-        )
-    if config.train.early_stopping_patience is not None and config.train.max_iters > 0:
-        valid = list_videos(root, "valid", embodiments) if "valid" in list_splits(root) else []
-        if len(valid) < 2:
-            raise DatasetError(
-                f"early stopping needs valid/loss: at least 2 valid videos of {embodiments} "
-                f"in {root / 'valid'} (found {len(valid)}); or set "
-                "train.early_stopping_patience: null"
-            )
-    check_unlocked(run, "pretrain")
-    _check_folder(run, config)
-
-
-def _check_holdout(config: PretrainConfig) -> None:
-    """A holdout the dataset does not have would silently train on every body. One with
-    valid videos only is fine: a body with no training demos is the point of holding
-    it out."""
-    data = config.data
-    if data.holdout is None:
-        return
-    root = Path(data.root)
-    present = sorted({e for s in list_splits(root) for e in list_embodiments(root, s)})
-    if data.holdout not in present:
-        raise DatasetError(
-            f"holdout {data.holdout!r} is in neither {root / 'train'} nor {root / 'valid'} "
-            f"(the dataset has: {', '.join(present) or 'no embodiment'}); hold out one of those"
-        )
-
-
-def _check_folder(run: Path, config: PretrainConfig) -> None:
-    """Refuse a folder holding another run, or a run already past ``max_iters``."""
-    path = run / rf.CONFIG_FILE
-    if path.is_file():
-        old = rf.load_config(run)  # which refuses an RL run's folder by name
-        diff = settings_diff(absolute_paths(old).fingerprint(), config.fingerprint())
-        if diff:
-            raise RunError(
-                f"{run} holds a run with other settings ({'; '.join(diff)}); "
-                "use another folder, or the same settings to resume it"
-            )
-        latest = rf.latest_checkpoint(run)
-        match = rf.CHECKPOINT_PATTERN.fullmatch(latest.name) if latest else None
-        done = int(match.group(1)) if match else 0  # the name is the checkpoint's iteration
-        if done > config.train.max_iters:
-            raise RunError(
-                f"{run} is at iteration {done}, past max_iters "
-                f"{config.train.max_iters}; raise max_iters or use another folder"
-            )
-    elif has_entries(run):
-        raise RunError(f"{run} is not empty and holds no {rf.CONFIG_FILE}; use another folder")
-
-
 @contextlib.contextmanager
 def _claimed_folder(
     run: Path, config: PretrainConfig, read: Path | None, corrupt: list[tuple[Path, str]]
 ) -> Iterator[None]:
     """Lock the folder (making it), write (or update) config.yaml, drop the ``corrupt``
     checkpoints the resume fell back past (else the newest name would still be a file
-    that does not load), and hold the lock for the block. ``_check_folder`` ran before
+    that does not load), and hold the lock for the block. ``check_folder`` ran before
     the inputs were read, the newest checkpoint ``read`` among them; another process
     may have trained in the folder since, so both are checked again under the lock,
     before anything is written."""
     with folder_lock(run, "pretrain"):
-        _check_folder(run, config)
+        check_folder(run, config)
         if rf.latest_checkpoint(run) != read:
             raise RunError(
                 f"another process trained in {run} while this one read its inputs; "
@@ -295,7 +179,7 @@ class _Trainer:
         self.forward = FastEncoder(self.encoder, self.precision, config.train.channels_last)
         params = [*self.encoder.parameters(), *self.algo.modules.parameters()]
         self.optimizer = build_optimizer(params, config.optim)
-        self.stopping = _EarlyStopping(config.train.early_stopping_patience)
+        self.stopping = EarlyStopping(config.train.early_stopping_patience)
         self.learning = LearningCheck(config.train.learning_check_after)
         self.source: BatchSource | None = None
         self.validator: Validator | None = None
@@ -303,7 +187,7 @@ class _Trainer:
         self.start = 0  # the iteration this call starts from (a resume's checkpoint)
         self.resumed = False
         self.elapsed = 0.0
-        self.window = _LogWindow()
+        self.window = LogWindow()
         self.init_weights = "random"
         self.checkpoint: Path | None = None  # the newest file when ``prepare`` looked
         self.resumed_from: Path | None = None  # the newest that loads, resumed from
@@ -314,7 +198,7 @@ class _Trainer:
             self.started_at = previous["started_at"]
             self.init_weights = previous.get("init_weights", self.init_weights)
         except (RunError, KeyError):
-            self.started_at = _now()
+            self.started_at = now()
 
     def prepare(self) -> None:
         """Read the checkpoint (or the initial weights) and decode the frames, train
@@ -421,7 +305,7 @@ class _Trainer:
             if self.iteration % train.log_every == 0 or last:
                 time_s = round(self.elapsed, 3)
                 self._log({"iter": self.iteration, **window.record(), "time_s": time_s})
-                self.window = window = _LogWindow()
+                self.window = window = LogWindow()
             if self.validator.active and (self.iteration % train.eval_every == 0 or last):
                 self._log_evaluation()
                 self._train_mode()
@@ -511,7 +395,7 @@ class _Trainer:
             if "learning_check" in state:
                 self.learning.load_state_dict(state["learning_check"])
             if "log_window" in state:
-                self.window = _LogWindow.from_state(state["log_window"])
+                self.window = LogWindow.from_state(state["log_window"])
         except (KeyError, RuntimeError, TypeError, ValueError) as exc:
             raise RunError(f"checkpoint of {self.run_dir} does not fit its config: {exc}") from exc
         rng = state.get("rng", {})
@@ -521,133 +405,21 @@ class _Trainer:
             self.loss_gen.set_state(rng["loss"])
 
     def _write_metadata(self, status: str) -> None:
-        cfg = self.config
-        manifest = read_manifest(cfg.data.root)
-        records = list_videos(cfg.data.root, "train", self.embodiments)
-        counts = {e: sum(r.embodiment == e for r in records) for e in self.embodiments}
-        rf.write_metadata(
+        metadata = run_metadata(
+            self.config,
             self.run_dir,
-            {
-                "algo": cfg.algo,
-                "preset": cfg.preset,
-                "status": status,
-                "untrained": cfg.train.max_iters == 0,
-                "embodiments": self.embodiments,
-                "holdout": cfg.data.holdout,
-                "dataset": str(Path(cfg.data.root).resolve()),
-                "dataset_manifest_sha256": _manifest_hash(cfg.data.root),
-                "dataset_image_size": (manifest or {}).get("settings", {}).get("image_size"),
-                "train_videos": counts,
-                "image_size": cfg.data.image_size,
-                "encoder": cfg.model.encoder,
-                "init_weights": self.init_weights,
-                "precision": self.precision,
-                "iterations": self.iteration,
-                "model_checkpoint": _relative(rf.model_checkpoint(self.run_dir), self.run_dir),
-                "stopped_early": self.stopping.stopped,
-                "learning_check": self.learning.metadata(),
-                "device": str(self.device),
-                "num_threads": torch.get_num_threads(),
-                "wall_clock_s": round(self.elapsed, 3),
-                "started_at": self.started_at,
-                "updated_at": _now(),
-                "versions": {
-                    "xirl": __version__,
-                    "code": code_version(),
-                    "torch": torch.__version__,
-                    "numpy": np.__version__,
-                    "python": platform.python_version(),
-                },
-            },
+            status=status,
+            embodiments=self.embodiments,
+            init_weights=self.init_weights,
+            precision=self.precision,
+            iterations=self.iteration,
+            stopped_early=self.stopping.stopped,
+            learning_check=self.learning.metadata(),
+            device=str(self.device),
+            wall_clock_s=self.elapsed,
+            started_at=self.started_at,
         )
-
-
-@dataclass
-class _LogWindow:
-    """The iterations since the last metrics record: their losses, frames per video,
-    seconds and the data loading's part of them. A checkpoint taken between two records
-    (a stop's) keeps it, so the resumed run's next record averages the iterations an
-    uninterrupted run's does, not just those after the resume."""
-
-    losses: list[float] = field(default_factory=list)
-    frames: list[int] = field(default_factory=list)
-    seconds: float = 0.0
-    data_s: float = 0.0
-
-    def record(self) -> dict[str, float]:
-        return {
-            "train/loss": float(np.mean(self.losses)),
-            "train/frames_per_video": float(np.mean(self.frames)),
-            "train/s_per_iter": round(self.seconds / len(self.losses), 5),
-            "train/data_share": round(self.data_s / self.seconds, 4) if self.seconds else 0.0,
-        }
-
-    def state_dict(self) -> dict[str, Any]:
-        return {
-            "losses": list(self.losses),
-            "frames": list(self.frames),
-            "seconds": self.seconds,
-            "data_s": self.data_s,
-        }
-
-    @classmethod
-    def from_state(cls, state: dict[str, Any]) -> _LogWindow:
-        return cls(
-            [float(x) for x in state["losses"]],
-            [int(x) for x in state["frames"]],
-            float(state["seconds"]),
-            float(state["data_s"]),
-        )
-
-
-class _EarlyStopping:
-    """The lowest valid/loss so far, where it was, and the evaluations since it."""
-
-    def __init__(self, patience: int | None) -> None:
-        self.patience = patience
-        self.best_loss = math.inf
-        self.best_iter = -1
-        self.evals_since_best = 0
-
-    @property
-    def enabled(self) -> bool:
-        return self.patience is not None
-
-    @property
-    def stopped(self) -> bool:
-        return self.patience is not None and self.evals_since_best >= self.patience
-
-    def update(self, loss: float | None, iteration: int) -> bool:
-        """Count one evaluation; True when ``loss`` is a new best (strictly lower)."""
-        if loss is None:
-            return False
-        if loss < self.best_loss:
-            self.best_loss, self.best_iter, self.evals_since_best = loss, iteration, 0
-            return True
-        self.evals_since_best += 1
-        return False
-
-    def state_dict(self) -> dict[str, Any]:
-        return {
-            "best_loss": self.best_loss,
-            "best_iter": self.best_iter,
-            "evals_since_best": self.evals_since_best,
-        }
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.best_loss = float(state["best_loss"])
-        self.best_iter = int(state["best_iter"])
-        self.evals_since_best = int(state["evals_since_best"])
-
-
-def _relative(path: Path | None, root: Path) -> str | None:
-    return None if path is None else path.relative_to(root).as_posix()
-
-
-def _manifest_hash(root: Path) -> str | None:
-    """sha256 of dataset.json: which exact dataset (settings and demos) was used."""
-    path = manifest_path(root)
-    return file_sha256(path) if path.is_file() else None
+        rf.write_metadata(self.run_dir, metadata)
 
 
 def _board(folder: Path) -> Any:
@@ -657,7 +429,3 @@ def _board(folder: Path) -> Any:
     except ImportError:
         return None
     return SummaryWriter(str(folder))
-
-
-def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")

@@ -9,7 +9,7 @@ Two figures per embodiment, the held-out one included (it is the one that matter
   and ``valid/tau_cross/{emb}`` (its videos against every other embodiment's): does
   the embedding order frames by task progress, within a body and across bodies?
 
-And two that say whether the run learns at all (``xirl_core.train.learning_check``):
+And two that say whether the run learns at all (``xirl_core.pretrain.learning_check``):
 ``valid/trivial_loss``, the loss of the ``valid/loss`` batches for an embedding that
 tells no frame from another (where ``Algorithm.trivial_loss`` has one), and
 ``valid/spread``, how far the embedded valid videos move around their mean, as a share
@@ -35,8 +35,8 @@ from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import FrameSampler
 from xirl_core.evaluation.alignment import kendall_tau
 from xirl_core.preprocess import frames_to_tensor
-from xirl_core.train.batches import fixed_batches
-from xirl_core.train.learning_check import embedding_spread
+from xirl_core.pretrain.batches import fixed_batches
+from xirl_core.pretrain.learning_check import embedding_spread
 
 EMBED_CHUNK = 256  # frames per forward pass when embedding whole videos
 
