@@ -23,11 +23,12 @@ from typing import Any
 
 import numpy as np
 
+from xirl_core import run_folder as rf
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.errors import RunError
+from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.pretrain import pretrain
-from xirl_core.pretrain import run_folder as rf
 
 
 def run_config(args: argparse.Namespace, size: int) -> PretrainConfig:
@@ -41,7 +42,7 @@ def run_config(args: argparse.Namespace, size: int) -> PretrainConfig:
 def row(run: Path, holdout: str) -> dict[str, Any] | None:
     """The figures of a finished run (None while it is not)."""
     try:
-        meta = rf.load_metadata(run)
+        meta = rf.read_metadata(run, PRETRAINING_RUN)
     except RunError:  # not started
         return None
     if meta.get("status") != "finished":
@@ -53,7 +54,7 @@ def row(run: Path, holdout: str) -> dict[str, Any] | None:
     verdict = meta.get("learning_check") or {}
     return {
         "size": meta["image_size"],
-        "depth": rf.load_config(run).model.depth,
+        "depth": rf.read_config(run, PRETRAINING_RUN).model.depth,
         "iters": meta["iterations"],
         "s_per_iter": float(np.median(speeds)),
         "loss": last["valid/loss"],

@@ -20,11 +20,12 @@ import json
 from pathlib import Path
 
 import xmagical
+from xirl_core import run_folder as rf
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
+from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.io import atomic_write_bytes
 from xirl_core.pretrain import pretrain, write_untrained_run
-from xirl_core.pretrain import run_folder as rf
 
 EMBODIMENTS = xmagical.EMBODIMENT_NAMES
 EVAL_VIDEOS = 20
@@ -60,7 +61,7 @@ def held_out_figures(run: Path) -> dict | None:
     """The held-out embodiment's last tau figures, iterations and wall clock, or None."""
     if not (run / rf.METADATA_FILE).is_file():
         return None
-    meta = rf.load_metadata(run)
+    meta = rf.read_metadata(run, PRETRAINING_RUN)
     if meta.get("status") != "finished":
         return None
     hold = meta["holdout"]

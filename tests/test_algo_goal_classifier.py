@@ -100,11 +100,12 @@ def test_sac_trains_on_the_goal_classifier_reward(classifier_run, tmp_path):
     it like any learned reward, every transition rewarded with a probability."""
     from conftest import tiny_rl_config
 
-    from xirl_core.rl import read_metrics, train_sac
+    from xirl_core.rl import train_sac
+    from xirl_core.run_folder import read_metrics
 
     config = tiny_rl_config(reward="learned", reward_run=str(classifier_run), embodiment="gripper")
     out = train_sac(config, tmp_path / "rl")
-    records = read_metrics(out / "metrics.jsonl")
+    records = read_metrics(out)
     train = [r for r in records if "train/updates" in r]
     assert train[-1]["step"] == 300
     returns = [r["train/episode_return"] for r in train if "train/episode_return" in r]

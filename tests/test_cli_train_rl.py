@@ -13,7 +13,7 @@ from xirl_cli.main import app
 from xirl_core.config.rl import RLConfig
 from xirl_core.pretrain import write_untrained_run
 from xirl_core.reward import embed_goal
-from xirl_core.rl import read_metrics
+from xirl_core.run_folder import read_metrics
 
 TINY = [
     "--steps", "48",
@@ -54,7 +54,7 @@ def test_env_reward_run_with_default_folder(tmp_path, monkeypatch):
     config = RLConfig.load_yaml(run / "config.yaml")
     assert config.preset == "cpu" and config.reward == "env" and config.seed == 3
     assert config.updates_per_step == 0.5  # the cpu preset's layer over the defaults
-    records = read_metrics(run / "metrics.jsonl")
+    records = read_metrics(run)
     assert all("step" in r for r in records)
     evals = [r for r in records if "eval/success" in r]
     assert [r["step"] for r in evals] == [48] and 0.0 <= evals[0]["eval/success"] <= 1.0
@@ -74,7 +74,7 @@ def test_learned_reward_defaults_to_the_pretraining_runs_folder(tcc_run, monkeyp
     monkeypatch.chdir(tcc_run / "runs")
     more = invoke("--resume", "--out", "rl/xirl-longstick-s0", "--steps", "96")
     assert more.exit_code == 0, more.output
-    assert read_metrics(tcc_run / "runs/rl/xirl-longstick-s0/metrics.jsonl")[-1]["step"] == 96
+    assert read_metrics(tcc_run / "runs/rl/xirl-longstick-s0")[-1]["step"] == 96
 
 
 def test_paper_preset_takes_the_papers_steps():
@@ -96,7 +96,7 @@ def test_resume_continues_to_more_steps(tmp_path):
     assert "run:" not in other.stderr  # refused before the run is announced
     more = invoke("--resume", "--out", str(out), "--steps", "96", "--eval-every", "48")
     assert more.exit_code == 0, more.output
-    steps = [r["step"] for r in read_metrics(out / "metrics.jsonl") if "eval/success" in r]
+    steps = [r["step"] for r in read_metrics(out) if "eval/success" in r]
     assert steps == [48, 96]
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["finished"] is True

@@ -18,8 +18,8 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.errors import CorruptCheckpointError
 from xirl_core.io import read_jsonl
+from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
-from xirl_core.pretrain import run_folder as rf
 from xirl_core.reward import embed_goal, load_reward
 from xirl_core.rl import checkpoint as rl_checkpoint
 from xirl_core.rl import train_sac
@@ -64,9 +64,12 @@ def test_a_resume_falls_back_to_the_newest_checkpoint_that_loads(damaged, one_th
     assert len(warnings) == 1, result.stderr
     assert f"{newest} is corrupt" in warnings[0] and f"resuming from {older}" in warnings[0]
     assert "resuming" in result.stderr and "at iteration 2" in result.stderr
-    assert rf.load_checkpoint(damaged)["iteration"] == 4
+    assert ckpt.load_checkpoint(damaged)["iteration"] == 4
     # the corrupt file is gone (iteration 3 is no multiple of checkpoint_every 2)
-    assert [p.name for p in rf.list_checkpoints(damaged)] == ["iter_0000002.pt", "iter_0000004.pt"]
+    assert [p.name for p in ckpt.list_checkpoints(damaged)] == [
+        "iter_0000002.pt",
+        "iter_0000004.pt",
+    ]
 
 
 def test_a_run_whose_every_checkpoint_is_corrupt_is_one_error_line(damaged):

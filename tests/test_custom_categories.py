@@ -13,10 +13,10 @@ from conftest import moving_square, tiny_pretrain_args
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core import run_folder as rf
 from xirl_core.config.collect import CollectConfig
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data import frames as codec
-from xirl_core.pretrain import run_folder as rf
 
 COLOURS = {"disc": (60, 140, 60), "box": (160, 90, 30)}
 TINY = [*tiny_pretrain_args(32), "--max-iters", "4"]

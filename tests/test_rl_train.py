@@ -13,8 +13,9 @@ from test_rl_fakes import PositionRedReward
 
 from xirl_core.config.rl import RLConfig
 from xirl_core.errors import XirlError
-from xirl_core.rl import REWARDS, read_metrics, train_sac
+from xirl_core.rl import REWARDS, train_sac
 from xirl_core.rl.checkpoint import load_checkpoint
+from xirl_core.run_folder import read_metrics
 
 
 @pytest.mark.parametrize("kind", sorted(REWARDS))
@@ -34,7 +35,7 @@ def test_smoke_every_reward_kind_writes_the_run_folder(tmp_path, kind):
     assert RLConfig.load_yaml(out / "config.yaml") == tiny_rl_config(reward=kind)
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["finished"] is True and meta["env_steps"] == 300 and meta["obs_dim"] == 48
-    records = read_metrics(out / "metrics.jsonl")
+    records = read_metrics(out)
     assert records == logged
     train = [r for r in records if "train/updates" in r]
     evals = [r for r in records if "eval/success" in r]
@@ -55,12 +56,12 @@ def test_smoke_every_reward_kind_writes_the_run_folder(tmp_path, kind):
 def test_resume_continues_the_step_count_without_duplicating_metrics(tmp_path):
     out = tmp_path / "run"
     train_sac(tiny_rl_config(steps=200, reward="debris_height"), out)
-    first = read_metrics(out / "metrics.jsonl")
+    first = read_metrics(out)
     # A crash after a line was written but before its checkpoint: the line must go.
     with open(out / "metrics.jsonl", "a") as f:
         f.write(json.dumps({"step": 300, "train/updates": -1}) + "\n")
     train_sac(tiny_rl_config(steps=400, reward="debris_height"), out)
-    records = read_metrics(out / "metrics.jsonl")
+    records = read_metrics(out)
     assert records[: len(first)] == first
     train = [r for r in records if "train/updates" in r]
     assert [r["step"] for r in train] == [100, 200, 300, 400]
@@ -76,7 +77,7 @@ def test_resume_continues_the_step_count_without_duplicating_metrics(tmp_path):
     assert wall == sorted(wall)  # training time adds up over sessions
     # Called again when finished: nothing new is written.
     train_sac(tiny_rl_config(steps=400, reward="debris_height"), out)
-    assert read_metrics(out / "metrics.jsonl") == records
+    assert read_metrics(out) == records
 
 
 def test_steps_that_are_no_multiple_of_num_envs_stop_exactly_there(tmp_path):
@@ -86,7 +87,7 @@ def test_steps_that_are_no_multiple_of_num_envs_stop_exactly_there(tmp_path):
     state, buffer = restored.state, restored.buffer
     assert state["progress"]["env_steps"] == 103 and buffer.added == buffer.size == 103
     assert state["agent"]["updates"] == 103 - 48  # one per kept transition
-    records = read_metrics(out / "metrics.jsonl")
+    records = read_metrics(out)
     assert [r["step"] for r in records if "eval/success" in r] == [100, 103]
     # Resumed with more: on from 103, the last step partial again.
     train_sac(tiny_rl_config(steps=110, num_envs=4, seed_steps=48, eval_every=100), out)
@@ -120,12 +121,8 @@ def test_learned_kind_without_a_model_fails_before_training(tmp_path):
 
 
 def test_same_seed_same_run(tmp_path):
-    a = read_metrics(
-        train_sac(tiny_rl_config(steps=200, reward="env"), tmp_path / "a") / "metrics.jsonl"
-    )
-    b = read_metrics(
-        train_sac(tiny_rl_config(steps=200, reward="env"), tmp_path / "b") / "metrics.jsonl"
-    )
+    a = read_metrics(train_sac(tiny_rl_config(steps=200, reward="env"), tmp_path / "a"))
+    b = read_metrics(train_sac(tiny_rl_config(steps=200, reward="env"), tmp_path / "b"))
     strip = [{k: v for k, v in r.items() if k != "wall_time"} for r in a]
     assert strip == [{k: v for k, v in r.items() if k != "wall_time"} for r in b]
 

@@ -10,9 +10,10 @@ from conftest import tiny_rl_config
 
 from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig
 from xirl_core.io import TEMP_PREFIX
-from xirl_core.rl import make_rl_env, read_metrics, train_sac
+from xirl_core.rl import make_rl_env, train_sac
 from xirl_core.rl.evaluate import evaluate, remove_stale_videos, video_name, write_eval_video
 from xirl_core.rl.train import VIDEOS_DIR
+from xirl_core.run_folder import read_metrics
 
 EPISODE = 12  # steps of an evaluation episode in these tests
 
@@ -46,7 +47,7 @@ def frame_count(path) -> int:
 def eval_records(run) -> list[dict]:
     return [
         {k: v for k, v in r.items() if k != "wall_time"}
-        for r in read_metrics(run / "metrics.jsonl")
+        for r in read_metrics(run)
         if "eval/success" in r
     ]
 

@@ -13,10 +13,11 @@ from conftest import tiny_rl_config
 from test_pretrain import tiny_config
 
 from xirl_cli.runs import terminate_as_interrupt
+from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
-from xirl_core.pretrain import run_folder as rf
-from xirl_core.rl import read_metrics, train_sac
+from xirl_core.rl import train_sac
 from xirl_core.rl.checkpoint import load_checkpoint
+from xirl_core.run_folder import read_metrics
 from xirl_core.stop_requests import stop_requests
 
 
@@ -66,11 +67,11 @@ def test_an_interrupted_pretraining_saves_its_iteration_and_resumes_exactly(tiny
     with terminate_as_interrupt(), pytest.raises(KeyboardInterrupt):  # as the CLI runs it
         pretrain(config, cut, on_log=sigterm_at_3)
     # no periodic checkpoint before the end (every 100): this one is the signal's
-    assert rf.load_checkpoint(cut)["iteration"] == 3
+    assert ckpt.load_checkpoint(cut)["iteration"] == 3
     assert json.loads((cut / "metadata.json").read_text())["status"] == "running"
     pretrain(config, cut)
     whole = pretrain(config, tmp_path / "whole")
-    a, b = rf.load_checkpoint(whole), rf.load_checkpoint(cut)
+    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(cut)
     assert b["iteration"] == 8
     assert all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())
 
@@ -90,7 +91,7 @@ def test_an_interrupted_rl_run_checkpoints_the_step_it_stopped_at(tmp_path):
     assert state["progress"]["env_steps"] == 300 and buffer.size == 300  # not 200
     assert json.loads((out / "metadata.json").read_text())["finished"] is False
     train_sac(config, out)
-    records = read_metrics(out / "metrics.jsonl")
+    records = read_metrics(out)
     assert [r["step"] for r in records if "train/updates" in r] == [100, 200, 300, 400]
     state = load_checkpoint(out / "checkpoints").state
     assert state["progress"]["env_steps"] == 400 and state["agent"]["updates"] == 300

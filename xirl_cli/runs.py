@@ -16,9 +16,9 @@ import typer
 from xirl_cli.errors import fail
 from xirl_cli.progress import RunProgress
 from xirl_core.folder_kinds import refuse_other_kind
+from xirl_core.run_folder import CONFIG_FILE
 
 EXIT_INTERRUPTED = 130  # the shell's convention for a run ended by SIGINT (128 + 2)
-CONFIG_FILE = "config.yaml"
 
 # The options every layered-settings command takes, declared once.
 ConfigFileOption = Annotated[

@@ -37,7 +37,7 @@ MADE_BY = {
     RL_RUN: "xirl train-rl",
     SWEEP: "xirl sweep",
 }
-CONFIG_FILE = "config.yaml"
+CONFIG_FILE = "config.yaml"  # of both kinds of run (xirl_core.run_folder names the rest)
 # The marker files of a dataset and a sweep (data.manifest.MANIFEST_NAME and
 # sweep.plan.PLAN_FILE), named here so that looking costs no import of their packages.
 DATASET_FILE = "dataset.json"

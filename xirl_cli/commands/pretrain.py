@@ -34,6 +34,7 @@ from xirl_core.config.pretrain import (
     pretrain_preset,
 )
 from xirl_core.folder_kinds import PRETRAINING_RUN
+from xirl_core.run_folder import CONFIG_FILE, read_metadata, read_metrics
 from xirl_core.run_names import pretrain_run_name
 
 
@@ -85,7 +86,7 @@ def resolve_config(
 ) -> PretrainConfig:
     """The layers in order: preset (or the resumed run's config), file, flags, --set."""
     if resume_from is not None:
-        base = read_yaml_layer(resume_from / "config.yaml")
+        base = read_yaml_layer(resume_from / CONFIG_FILE)
     else:
         base = pretrain_preset(preset or default_preset(), str(flags.get("algo", "tcc")))
     layers = [base]
@@ -196,10 +197,9 @@ def pretrain(
 def print_summary(run_dir: Path, config: PretrainConfig) -> None:
     """The last validation figures, the warning of a run that is not learning, and the
     next command."""
-    from xirl_core.pretrain import run_folder as rf
-    from xirl_core.pretrain.learning_check import warning_line
+    from xirl_core.pretrain.learning_check import warning_line  # torch loads only now
 
-    evals = [r for r in rf.read_metrics(run_dir) if any(k.startswith("valid/") for k in r)]
+    evals = [r for r in read_metrics(run_dir) if any(k.startswith("valid/") for k in r)]
     typer.echo(f"run folder: {run_dir}")
     if evals:
         last = evals[-1]
@@ -215,7 +215,7 @@ def print_summary(run_dir: Path, config: PretrainConfig) -> None:
             ]
             shown = [f"{c:.4f}" if c is not None else "-" for c in cells]
             typer.echo(f"  {emb:<12} {shown[0]:>8} {shown[1]:>7} {shown[2]:>10}{mark}")
-    verdict = rf.load_metadata(run_dir).get("learning_check")
+    verdict = read_metadata(run_dir, PRETRAINING_RUN).get("learning_check")
     if verdict and not verdict["learning"]:
         typer.echo(warning_line(verdict["iteration"], verdict["reason"]))
     typer.echo(f"next: xirl embed-goal {run_dir}")

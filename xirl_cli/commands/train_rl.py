@@ -37,6 +37,7 @@ from xirl_core.config.rl import (
 )
 from xirl_core.folder_kinds import RL_RUN
 from xirl_core.folder_lock import check_unlocked
+from xirl_core.run_folder import CONFIG_FILE, read_metrics
 from xirl_core.run_names import rl_run_name
 
 
@@ -190,7 +191,7 @@ def resolve_config(
     name the embodiment and the reward (in RLConfig's terms) in place of the flags."""
     file_layer = read_yaml_layer(config_file) if config_file is not None else {}
     if resume:
-        base = read_yaml_layer(resume_base(out, preset, RL_RUN) / "config.yaml")
+        base = read_yaml_layer(resume_base(out, preset, RL_RUN) / CONFIG_FILE)
     else:
         chosen = embodiment or file_layer.get("embodiment")
         if chosen is None:
@@ -219,10 +220,7 @@ def resolve_config(
 
 
 def print_summary(run_dir: Path) -> None:
-    from xirl_core.rl.metrics import read_metrics
-    from xirl_core.rl.run_folder import METRICS_FILE
-
-    evals = [r for r in read_metrics(run_dir / METRICS_FILE) if "eval/success" in r]
+    evals = [r for r in read_metrics(run_dir) if "eval/success" in r]
     typer.echo(f"run folder: {run_dir}")
     if evals:
         best = max(evals, key=lambda r: r["eval/success"])

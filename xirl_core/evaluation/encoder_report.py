@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 import xmagical
+from xirl_core import run_folder as rf
 from xirl_core.config.smoke import capped
 from xirl_core.data.dataset import VideoRecord, list_embodiments, list_videos
 from xirl_core.data.manifest import read_manifest
@@ -33,9 +34,10 @@ from xirl_core.errors import DatasetError, RewardError
 from xirl_core.evaluation.alignment import alignment_scores
 from xirl_core.evaluation.reward_check import correlations, demo_frames, noisy_rollouts
 from xirl_core.evaluation.scenes import check_scenes
+from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.io import atomic_write_json
 from xirl_core.models.embedder import Embedder
-from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.reward.goal import REWARD_FILE
 from xirl_core.reward.model import RewardModel, load_reward
 
@@ -59,7 +61,7 @@ def evaluate_encoder(
     X-MAGICAL dataset; xirl_core.evaluation.scenes)."""
     rollouts = capped("rollouts", rollouts)
     run = Path(run_dir)
-    metadata = rf.load_metadata(run)
+    metadata = rf.read_metadata(run, PRETRAINING_RUN)
     root = Path(data_root) if data_root is not None else Path(metadata["dataset"])
     present = list_embodiments(root, split)
     chosen = embodiments or present
@@ -76,7 +78,7 @@ def evaluate_encoder(
         raise DatasetError(
             f"the scene check places X-MAGICAL scenes; {root} is not an X-MAGICAL dataset"
         )
-    embedder = reward.embedder if reward is not None else rf.load_embedder(run, device)
+    embedder = reward.embedder if reward is not None else ckpt.load_embedder(run, device)
     say = on_progress or (lambda _text: None)
     records = {e: list_videos(root, split, [e])[:max_videos] for e in chosen}
     embs: dict[str, list[np.ndarray]] = {}

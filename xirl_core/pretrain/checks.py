@@ -24,14 +24,16 @@ from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.devices import resolve_device
 from xirl_core.errors import DatasetError, RunError
+from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.folder_lock import check_unlocked, has_entries
 from xirl_core.models.resnet import find_imagenet_checkpoint
-from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain.factory import (
     build_encoder,
     initialise_encoder,
     missing_imagenet_checkpoint,
 )
+from xirl_core.run_folder import CONFIG_FILE, read_config
 
 
 def training_embodiments(config: PretrainConfig) -> list[str]:
@@ -73,7 +75,7 @@ def preflight(config: PretrainConfig, run: Path) -> None:
     imagenet = (
         find_imagenet_checkpoint(config.model.weights) if config.model.init == "imagenet" else None
     )
-    if imagenet is not None and rf.latest_checkpoint(run) is None:
+    if imagenet is not None and ckpt.latest_checkpoint(run) is None:
         # Reads (and checks) the file the trainer will load (a resume loads none), so a bad
         # one fails here; under its own RNG state, so the caller's is untouched.
         with torch.random.fork_rng(devices=[]):
@@ -114,17 +116,17 @@ def check_holdout(config: PretrainConfig) -> None:
 
 def check_folder(run: Path, config: PretrainConfig) -> None:
     """Refuse a folder holding another run, or a run already past ``max_iters``."""
-    path = run / rf.CONFIG_FILE
+    path = run / CONFIG_FILE
     if path.is_file():
-        old = rf.load_config(run)  # which refuses an RL run's folder by name
+        old = read_config(run, PRETRAINING_RUN)  # which refuses an RL run's folder by name
         diff = settings_diff(absolute_paths(old).fingerprint(), config.fingerprint())
         if diff:
             raise RunError(
                 f"{run} holds a run with other settings ({'; '.join(diff)}); "
                 "use another folder, or the same settings to resume it"
             )
-        latest = rf.latest_checkpoint(run)
-        match = rf.CHECKPOINT_PATTERN.fullmatch(latest.name) if latest else None
+        latest = ckpt.latest_checkpoint(run)
+        match = ckpt.CHECKPOINT_PATTERN.fullmatch(latest.name) if latest else None
         done = int(match.group(1)) if match else 0  # the name is the checkpoint's iteration
         if done > config.train.max_iters:
             raise RunError(
@@ -132,4 +134,4 @@ def check_folder(run: Path, config: PretrainConfig) -> None:
                 f"{config.train.max_iters}; raise max_iters or use another folder"
             )
     elif has_entries(run):
-        raise RunError(f"{run} is not empty and holds no {rf.CONFIG_FILE}; use another folder")
+        raise RunError(f"{run} is not empty and holds no {CONFIG_FILE}; use another folder")

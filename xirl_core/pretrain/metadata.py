@@ -1,23 +1,19 @@
-"""What a pretraining run's metadata.json says: what was trained on, how, with which
-software, and where the run stands (``status``, ``iterations``)."""
+"""What a pretraining run's metadata.json says: what was trained on, how, and where the
+run stands (``status``, ``iterations``). ``xirl_core.run_folder.write_metadata`` adds
+when it started, when it was written and the software versions."""
 
 from __future__ import annotations
 
-import platform
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
-from xirl_core import __version__
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.dataset import list_videos
 from xirl_core.data.manifest import manifest_path, read_manifest
 from xirl_core.io import file_sha256
-from xirl_core.pretrain import run_folder as rf
-from xirl_core.versioning import code_version
+from xirl_core.pretrain.checkpoints import model_checkpoint
 
 
 def run_metadata(
@@ -33,9 +29,8 @@ def run_metadata(
     learning_check: dict[str, Any] | None,
     device: str,
     wall_clock_s: float,
-    started_at: str,
 ) -> dict[str, Any]:
-    """The metadata.json of the run in ``run_dir``, trained with ``config``."""
+    """The facts of metadata.json of the run in ``run_dir``, trained with ``config``."""
     manifest = read_manifest(config.data.root)
     records = list_videos(config.data.root, "train", embodiments)
     counts = {e: sum(r.embodiment == e for r in records) for e in embodiments}
@@ -55,26 +50,13 @@ def run_metadata(
         "init_weights": init_weights,
         "precision": precision,
         "iterations": iterations,
-        "model_checkpoint": _relative(rf.model_checkpoint(run_dir), run_dir),
+        "model_checkpoint": _relative(model_checkpoint(run_dir), run_dir),
         "stopped_early": stopped_early,
         "learning_check": learning_check,
         "device": device,
         "num_threads": torch.get_num_threads(),
         "wall_clock_s": round(wall_clock_s, 3),
-        "started_at": started_at,
-        "updated_at": now(),
-        "versions": {
-            "xirl": __version__,
-            "code": code_version(),
-            "torch": torch.__version__,
-            "numpy": np.__version__,
-            "python": platform.python_version(),
-        },
     }
-
-
-def now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
 def _relative(path: Path | None, root: Path) -> str | None:

@@ -4,7 +4,7 @@ One shared loop for every algorithm (``xirl_core.algos``): draw a batch (videos 
 across the training embodiments, the algorithm's frame sampler, per-video
 augmentation), ``algorithm.compute_loss`` with the encoder in training mode, an Adam
 step on the encoder and the algorithm's own modules. The run folder
-(``xirl_core.pretrain.run_folder``) gets the resolved config, the metadata, a metrics
+(``xirl_core.run_folder``, ``checkpoints.py``) gets the resolved config, the metadata, a metrics
 record every ``log_every`` iterations (``train/loss``, the mean since the last record)
 and every ``eval_every`` (``valid/loss`` on fixed un-augmented valid batches, encoder
 in eval mode), and a checkpoint every ``checkpoint_every`` and at the end.
@@ -56,9 +56,10 @@ from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.devices import resolve_device
 from xirl_core.errors import RunError
+from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.folder_lock import folder_lock
 from xirl_core.models.precision import FastEncoder, resolve_precision
-from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain.batches import BatchSource
 from xirl_core.pretrain.checks import check_folder, preflight, training_embodiments
 from xirl_core.pretrain.early_stopping import EarlyStopping
@@ -72,9 +73,19 @@ from xirl_core.pretrain.factory import (
 )
 from xirl_core.pretrain.learning_check import LearningCheck, not_learning
 from xirl_core.pretrain.log_window import LogWindow
-from xirl_core.pretrain.metadata import now, run_metadata
+from xirl_core.pretrain.metadata import run_metadata
 from xirl_core.pretrain.validation import Validator
+from xirl_core.run_folder import (
+    CHECKPOINT_DIR,
+    CONFIG_FILE,
+    append_metrics,
+    read_metadata,
+    truncate_metrics,
+    write_metadata,
+)
 from xirl_core.stop_requests import StopRequest, stop_requests
+
+TENSORBOARD_DIR = "tensorboard"  # {run}/tensorboard/: event files, when tensorboard is installed
 
 LogCallback = Callable[[dict[str, Any]], None]
 NoteCallback = Callable[[str], None]
@@ -136,12 +147,12 @@ def _claimed_folder(
     before anything is written."""
     with folder_lock(run, "pretrain"):
         check_folder(run, config)
-        if rf.latest_checkpoint(run) != read:
+        if ckpt.latest_checkpoint(run) != read:
             raise RunError(
                 f"another process trained in {run} while this one read its inputs; "
                 "run the command again to resume from its new checkpoint"
             )
-        config.save_yaml(run / rf.CONFIG_FILE)
+        config.save_yaml(run / CONFIG_FILE)
         for path, _reason in corrupt:
             path.unlink(missing_ok=True)
         yield
@@ -193,20 +204,19 @@ class _Trainer:
         self.resumed_from: Path | None = None  # the newest that loads, resumed from
         self.corrupt: list[tuple[Path, str]] = []  # newer ones that do not, with why
         self.board: Any = None  # made by ``run``: its folder is part of the run folder
-        try:  # a resumed run keeps the time it was first started and its initial weights
-            previous = rf.load_metadata(run)
-            self.started_at = previous["started_at"]
+        try:  # a resumed run keeps its initial weights (write_metadata: its started_at)
+            previous = read_metadata(run, PRETRAINING_RUN)
             self.init_weights = previous.get("init_weights", self.init_weights)
-        except (RunError, KeyError):
-            self.started_at = now()
+        except RunError:
+            pass
 
     def prepare(self) -> None:
         """Read the checkpoint (or the initial weights) and decode the frames, train
         and valid, writing nothing: a corrupt frame fails here, before the folder is
         claimed. Decoding is the slow part, done once, for ``run`` to train on."""
         cfg = self.config
-        self.checkpoint = rf.latest_checkpoint(self.run_dir)
-        found = rf.newest_readable_checkpoint(self.run_dir, self.device)
+        self.checkpoint = ckpt.latest_checkpoint(self.run_dir)
+        found = ckpt.newest_readable_checkpoint(self.run_dir, self.device)
         state = None
         if found is not None:
             self.resumed_from, state, self.corrupt = found
@@ -255,8 +265,8 @@ class _Trainer:
         else:
             self.on_note(init_weights_note(cfg.model.encoder, self.init_weights))
         if cfg.train.tensorboard:
-            self.board = _board(self.run_dir / rf.TENSORBOARD_DIR)
-        rf.truncate_metrics(self.run_dir, self.iteration)
+            self.board = _board(self.run_dir / TENSORBOARD_DIR)
+        truncate_metrics(self.run_dir, PRETRAINING_RUN, self.iteration)
         self._write_metadata("running")
         if self.iteration == 0 and self.validator.active:
             self._log_evaluation()
@@ -269,7 +279,7 @@ class _Trainer:
             self.on_note(
                 f"stopped early at iteration {self.iteration}: no lower valid/loss in "
                 f"{self.stopping.patience} evaluations; the run's model is "
-                f"{rf.CHECKPOINT_DIR}/{rf.BEST_CHECKPOINT} (iteration {self.stopping.best_iter}, "
+                f"{CHECKPOINT_DIR}/{ckpt.BEST_CHECKPOINT} (iteration {self.stopping.best_iter}, "
                 f"valid/loss {self.stopping.best_loss:.4g})"
             )
         self._write_metadata("finished")
@@ -343,7 +353,7 @@ class _Trainer:
             and reason is None
             and self.stopping.update(figures.get("valid/loss"), self.iteration)
         ):
-            rf.save_best(
+            ckpt.save_best(
                 self.run_dir,
                 {
                     "model": self.encoder.state_dict(),
@@ -353,7 +363,7 @@ class _Trainer:
             )
 
     def _log(self, record: dict[str, Any]) -> None:
-        rf.append_metrics(self.run_dir, record)
+        append_metrics(self.run_dir, record)
         if self.board is not None:
             for key, value in record.items():
                 if key != "iter" and isinstance(value, int | float):
@@ -380,7 +390,7 @@ class _Trainer:
             state["learning_check"] = self.learning.state_dict()
         if self.window.losses:  # a stop's checkpoint, or one off the logging cadence
             state["log_window"] = self.window.state_dict()
-        rf.save_checkpoint(self.run_dir, state, keep=self.config.train.keep_checkpoints)
+        ckpt.save_checkpoint(self.run_dir, state, keep=self.config.train.keep_checkpoints)
 
     def _restore(self, state: dict[str, Any]) -> None:
         try:
@@ -417,9 +427,8 @@ class _Trainer:
             learning_check=self.learning.metadata(),
             device=str(self.device),
             wall_clock_s=self.elapsed,
-            started_at=self.started_at,
         )
-        rf.write_metadata(self.run_dir, metadata)
+        write_metadata(self.run_dir, metadata)
 
 
 def _board(folder: Path) -> Any:

@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from xirl_core.models.embedder import Embedder
-from xirl_core.pretrain.run_folder import load_embedder
+from xirl_core.pretrain.checkpoints import load_embedder
 from xirl_core.reward.model import RewardModel
 
 

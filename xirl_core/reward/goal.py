@@ -25,15 +25,17 @@ from typing import Any
 import numpy as np
 import torch
 
+from xirl_core import run_folder as rf
 from xirl_core.algos import ALGORITHMS
 from xirl_core.data import frames as codec
 from xirl_core.data.dataset import VideoRecord, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.errors import DatasetError, RewardError
+from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.io import atomic_write_json, file_sha256
 from xirl_core.preprocess import resize_frames
-from xirl_core.pretrain import run_folder as rf
+from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION
 from xirl_core.reward.model import REWARD_KINDS
 
@@ -56,17 +58,17 @@ def embed_goal(
     """
     run = Path(run_dir)
     check_unlocked(run, "pretrain")
-    metadata = rf.load_metadata(run)
-    kind = REWARD_KINDS[ALGORITHMS[rf.load_config(run).algo].reward_kind]
+    metadata = rf.read_metadata(run, PRETRAINING_RUN)
+    kind = REWARD_KINDS[ALGORITHMS[rf.read_config(run, PRETRAINING_RUN).algo].reward_kind]
     root = Path(data_root) if data_root is not None else Path(metadata["dataset"])
     embodiments = metadata["embodiments"]
     records = list_videos(root, "train", embodiments)
     if not records:
         raise DatasetError(f"no training videos of {embodiments} in {root / 'train'}")
-    checkpoint = rf.model_checkpoint(run)
+    checkpoint = ckpt.model_checkpoint(run)
     if checkpoint is None:
         raise RewardError(f"{run} has no checkpoint yet: train it with `xirl pretrain`")
-    embedder = rf.load_embedder(run, device, checkpoint)
+    embedder = ckpt.load_embedder(run, device, checkpoint)
     pairs = np.stack([_first_and_last(r, embedder.image_size) for r in records])
     own = kind.embed(run, embedder, pairs, distance, batch_size, force)
     info = {

@@ -21,7 +21,6 @@ from xirl_core.rl.buffer import Batch, ReplayBuffer
 from xirl_core.rl.collector import Collector, EpisodeEnd, Transitions
 from xirl_core.rl.envs import EnvBatch, VectorStep, make_rl_env
 from xirl_core.rl.evaluate import evaluate
-from xirl_core.rl.metrics import MetricsLog, read_metrics
 from xirl_core.rl.rewards import (
     LEARNED_KINDS,
     REWARDS,
@@ -45,7 +44,6 @@ __all__ = [
     "EpisodeEnd",
     "FrameReward",
     "LearnedReward",
-    "MetricsLog",
     "ReplayBuffer",
     "RewardSource",
     "StackStates",
@@ -58,7 +56,6 @@ __all__ = [
     "make_reward",
     "make_reward_source",
     "make_rl_env",
-    "read_metrics",
     "resolve_device",
     "train_sac",
 ]

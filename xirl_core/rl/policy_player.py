@@ -37,7 +37,7 @@ from xirl_core.folder_kinds import RL_RUN, refuse_other_kind
 from xirl_core.io import file_sha256
 from xirl_core.rl.checkpoint import LATEST
 from xirl_core.rl.networks import SquashedGaussianActor
-from xirl_core.rl.run_folder import CHECKPOINT_DIR, CONFIG_FILE
+from xirl_core.run_folder import CHECKPOINT_DIR, CONFIG_FILE, read_config
 
 
 def checkpoint_path(name: str) -> Path:
@@ -101,7 +101,7 @@ def locate_checkpoint(path: str | Path) -> PolicyCheckpoint:
         )
     refuse_other_kind(run_dir, RL_RUN, RunError)
     try:
-        config = RLConfig.load_yaml(run_dir / CONFIG_FILE)
+        config = read_config(run_dir, RL_RUN)
     except Exception as exc:  # XirlError or a pydantic ValidationError
         first = " ".join(str(exc).split())[:200]
         raise RunError(

@@ -65,7 +65,8 @@ def reward_layer(
 
 
 def _check_run(run: Path, algo: str, embodiment: str) -> None:
-    from xirl_core.pretrain import run_folder as rf
+    from xirl_core import run_folder as rf
+    from xirl_core.folder_kinds import PRETRAINING_RUN
     from xirl_core.reward.goal import REWARD_FILE
     from xirl_core.reward.model import check_reward
 
@@ -77,7 +78,7 @@ def _check_run(run: Path, algo: str, embodiment: str) -> None:
             f"{run} is not a pretraining run (no {rf.CONFIG_FILE}): make one with "
             f"{_make_elsewhere(run, algo, embodiment)}"
         )
-    trained = rf.load_config(run).algo
+    trained = rf.read_config(run, PRETRAINING_RUN).algo
     if trained != algo:
         raise RewardError(
             f"{run} was pretrained with --algo {trained}, not {algo}; use --reward {trained} "

@@ -1,5 +1,14 @@
-"""``train_sac``: SAC on one embodiment's SweepToTop with one reward kind, into a run folder
-(layout in ``run_folder``).
+"""``train_sac``: SAC on one embodiment's SweepToTop with one reward kind, into a run folder.
+
+    {run}/config.yaml, metadata.json, metrics.jsonl   ``xirl_core.run_folder``
+    {run}/checkpoints/   latest.pt, previous.pt + buffer-<step>-<token>/ (``checkpoint.py``)
+    {run}/videos/        step_{step:07d}_ep{j}.mp4 of evaluations (``evaluate.video_name``)
+    {run}/.lock          while ``train_sac`` trains in it (``xirl_core.folder_lock``)
+
+metrics.jsonl: one record per line, each with ``step``, the env transitions so far
+(summed over the training envs), and ``wall_time``; ``train/...`` every ``log_every``
+steps, ``eval/...`` every ``eval_every`` (``xirl report`` reads ``eval/success``, the
+mean final eval_score). A value that is nan or infinite is written as null.
 
 Steps count single-env transitions: each iteration steps all ``num_envs`` envs once,
 stores their ``num_envs`` transitions, then makes ``num_envs * updates_per_step`` SAC
@@ -32,28 +41,29 @@ from typing import Any
 import numpy as np
 import torch
 
-from xirl_core.config.base import absolute_paths
-from xirl_core.config.rl import RLConfig, SACConfig
+from xirl_core.config.base import absolute_paths, settings_diff
+from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig, SACConfig
 from xirl_core.devices import resolve_device
-from xirl_core.errors import XirlError
-from xirl_core.folder_lock import folder_lock
+from xirl_core.errors import RunError, XirlError
+from xirl_core.folder_kinds import RL_RUN
+from xirl_core.folder_lock import folder_lock, has_entries
 from xirl_core.models.precision import resolve_precision
 from xirl_core.rl.buffer import ReplayBuffer
 from xirl_core.rl.checkpoint import PREVIOUS, load_checkpoint, save_checkpoint
 from xirl_core.rl.collector import Collector, EpisodeEnd
 from xirl_core.rl.envs import EnvBatch, make_rl_env
 from xirl_core.rl.evaluate import evaluate, remove_stale_videos, video_name, write_eval_video
-from xirl_core.rl.metrics import MetricsLog
 from xirl_core.rl.rewards import LEARNED_KINDS, FrameReward, RewardSource, make_reward_source
-from xirl_core.rl.run_folder import (
-    CHECKPOINT_DIR,
-    METRICS_FILE,
-    check_run_dir,
-    prepare_run_dir,
-    write_metadata,
-)
 from xirl_core.rl.sac import SAC
 from xirl_core.rl.seeding import derive_seed, learner_rng
+from xirl_core.run_folder import (
+    CHECKPOINT_DIR,
+    CONFIG_FILE,
+    append_metrics,
+    read_config,
+    truncate_metrics,
+    write_metadata,
+)
 from xirl_core.stop_requests import StopRequest, stop_requests
 
 # Evaluation episodes run side by side on at most this many envs (one forward pass
@@ -168,7 +178,6 @@ class _Run:
         self.buffer = ReplayBuffer(self.capacity, self.obs_dim, self.action_dim)
         self.rng = learner_rng(config.seed)
         self.progress = Progress()
-        self.metrics = MetricsLog(out_dir / METRICS_FILE)
         self.eval_seeds = [
             derive_seed(config.seed, "eval_env", j) for j in range(config.eval_episodes)
         ]
@@ -206,7 +215,8 @@ class _Run:
                 torch.cuda.set_rng_state_all(state["cuda_rng"])
             if self.buffer.capacity < self.capacity:  # the run was given more steps
                 self.buffer = self.buffer.resized(self.capacity)
-        self.metrics.truncate_after(self.progress.env_steps if loaded is not None else -1)
+        last = self.progress.env_steps if loaded is not None else -1
+        truncate_metrics(self.out_dir, RL_RUN, last)
         remove_stale_videos(self.out_dir / VIDEOS_DIR)  # a crash mid-write leaves these
         self._wall_before = self.progress.wall_time
         self._start = time.perf_counter()
@@ -248,7 +258,7 @@ class _Run:
     # -- the loop ----------------------------------------------------------------------
     def log(self, record: dict[str, Any]) -> None:
         record = {"step": self.progress.env_steps, "wall_time": self.clock(), **record}
-        self.metrics.write(record)
+        append_metrics(self.out_dir, record, null_nonfinite=True)
         if self.on_log is not None:
             self.on_log(record)
 
@@ -360,14 +370,14 @@ def train_sac(
     config = absolute_paths(config)  # the stored config reads the same from anywhere
     # All three fail before any file is written: the folder is made only under its lock.
     reward = make_reward(config, reward_model, resolve_device(config.device))
-    check_run_dir(out_dir, config)
+    _check_folder(out_dir, config)
     device = resolve_device(config.device)
     # The run seeds torch's global generator (the policy samples from it) and may set the
     # thread count: both are the caller's again afterwards.
     rng_devices = [device.index or 0] if device.type == "cuda" else []
     threads = torch.get_num_threads()
     with folder_lock(out_dir, "train-rl"), torch.random.fork_rng(devices=rng_devices):
-        prepare_run_dir(out_dir, config)
+        _claim_folder(out_dir, config)
         try:
             if config.torch_threads:
                 torch.set_num_threads(config.torch_threads)
@@ -375,6 +385,29 @@ def train_sac(
         finally:
             torch.set_num_threads(threads)
     return out_dir
+
+
+def _check_folder(out_dir: Path, config: RLConfig) -> None:
+    """Refuse a folder holding another run (settings other than ``RESUMABLE_FIELDS``) or
+    foreign files; writes nothing."""
+    if (out_dir / CONFIG_FILE).exists():
+        saved = absolute_paths(read_config(out_dir, RL_RUN))
+        changed = settings_diff(saved.fingerprint(), absolute_paths(config).fingerprint())
+        if changed:
+            raise RunError(
+                f"{out_dir} holds a run with other settings ({', '.join(changed)}); only "
+                f"{', '.join(sorted(RESUMABLE_FIELDS))} may change on resume"
+            )
+    elif has_entries(out_dir):
+        raise RunError(f"{out_dir} is not empty and holds no {CONFIG_FILE}: not an RL run folder")
+
+
+def _claim_folder(out_dir: Path, config: RLConfig) -> None:
+    """``_check_folder``, then create the folder and write config.yaml (under the folder's
+    lock: another process may have claimed the folder since an earlier check)."""
+    _check_folder(out_dir, config)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    config.save_yaml(out_dir / CONFIG_FILE)
 
 
 def _train(

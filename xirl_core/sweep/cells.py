@@ -30,9 +30,9 @@ from typing import IO, Any, ClassVar
 
 from xirl_core.folder_lock import LOCK_NAME, wait_unlocked
 from xirl_core.io import atomic_write_json
+from xirl_core.run_folder import CHECKPOINT_DIR, CONFIG_FILE, METRICS_FILE, read_metrics
 
 Say = Callable[[str], None]
-CONFIG_FILE = "config.yaml"  # the file every run folder (pretrain, RL) writes first
 RECORD_FORMAT = 1
 # How long a stopped cell may take to save its checkpoint and return: a SAC step and a
 # save take seconds. A stopped driver kills its workers after it, a worker whose driver
@@ -102,7 +102,7 @@ class PretrainStage(Stage):
         return LOCK_NAME, "pretrain"
 
     def complete(self, path: Path) -> bool:
-        return (path / CONFIG_FILE).is_file() and (path / "checkpoints").is_dir()
+        return (path / CONFIG_FILE).is_file() and (path / CHECKPOINT_DIR).is_dir()
 
     def started(self, path: Path) -> bool:
         return (path / CONFIG_FILE).is_file()
@@ -110,13 +110,12 @@ class PretrainStage(Stage):
     def run(self, task: dict[str, Any], say: Say) -> dict[str, Any]:
         from xirl_core.config.pretrain import PretrainConfig
         from xirl_core.pretrain import pretrain
-        from xirl_core.pretrain import run_folder as rf
 
         run = Path(task["path"])
         pretrain(
             PretrainConfig.model_validate(task["config"]), run, on_log=_say_json(say), on_note=say
         )
-        evals = [r for r in rf.read_metrics(run) if any(k.startswith("valid/") for k in r)]
+        evals = [r for r in read_metrics(run) if any(k.startswith("valid/") for k in r)]
         return evals[-1] if evals else {}
 
 
@@ -182,19 +181,18 @@ class TrainRLStage(Stage):
         return LOCK_NAME, "train-rl"
 
     def complete(self, path: Path) -> bool:
-        return (path / CONFIG_FILE).is_file() and (path / "metrics.jsonl").is_file()
+        return (path / CONFIG_FILE).is_file() and (path / METRICS_FILE).is_file()
 
     def started(self, path: Path) -> bool:
         return (path / CONFIG_FILE).is_file()
 
     def run(self, task: dict[str, Any], say: Say) -> dict[str, Any]:
         from xirl_core.config.rl import RLConfig
-        from xirl_core.rl import read_metrics, train_sac
-        from xirl_core.rl.run_folder import METRICS_FILE
+        from xirl_core.rl import train_sac
 
         run = Path(task["path"])
         train_sac(RLConfig.model_validate(task["config"]), run, on_log=_say_json(say))
-        evals = [r for r in read_metrics(run / METRICS_FILE) if "eval/success" in r]
+        evals = [r for r in read_metrics(run) if "eval/success" in r]
         return {k: v for k, v in evals[-1].items() if k != "wall_time"} if evals else {}
 
 

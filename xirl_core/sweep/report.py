@@ -42,7 +42,8 @@ from pathlib import Path
 from typing import Any
 
 from xirl_core.errors import RunError, XirlError
-from xirl_core.io import atomic_write_bytes, read_jsonl
+from xirl_core.io import atomic_write_bytes
+from xirl_core.run_folder import read_metrics
 from xirl_core.sweep.cells import read_record
 from xirl_core.sweep.plan import Cell, Plan, read_plan
 
@@ -392,7 +393,7 @@ def _encoder_tau(plan: Plan, cell: Cell, emb: str, setting: str) -> float | None
     if encoder is None or (read_record(plan.abs(encoder.record)) or {}).get("status") != "done":
         return None
     key = f"valid/tau_cross/{emb}" if setting == "cross" else f"valid/tau/{emb}"
-    taus = [r[key] for r in read_jsonl(plan.abs(encoder.path) / "metrics.jsonl") if key in r]
+    taus = [r[key] for r in read_metrics(plan.abs(encoder.path)) if key in r]
     return float(taus[-1]) if taus and taus[-1] is not None else None
 
 

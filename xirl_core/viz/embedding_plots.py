@@ -27,11 +27,12 @@ from matplotlib.cm import ScalarMappable  # noqa: E402
 from matplotlib.colors import Normalize  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
+from xirl_core import run_folder as rf  # noqa: E402
 from xirl_core.config.fields import EMBODIMENTS  # noqa: E402
 from xirl_core.data.dataset import VideoRecord, list_videos  # noqa: E402
 from xirl_core.errors import DatasetError, XirlError  # noqa: E402
+from xirl_core.folder_kinds import PRETRAINING_RUN  # noqa: E402
 from xirl_core.pretrain import load_embedder  # noqa: E402
-from xirl_core.pretrain import run_folder as rf  # noqa: E402
 from xirl_core.reward import embed_video  # noqa: E402
 from xirl_core.viz.reward_plots import (  # noqa: E402
     check_figure_path,
@@ -244,7 +245,7 @@ def plot_embeddings(
     check_figure_path(out)
     parse_device(device)
     run = check_run(run)
-    held_out = rf.load_config(run).data.holdout
+    held_out = rf.read_config(run, PRETRAINING_RUN).data.holdout
     records = choose_videos(data, split, videos_per_embodiment, embodiments)
     frames = embed_frames(run, records, device)
     points, labels = project(frames.embeddings, method, seed)

@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 from matplotlib.artist import Artist  # noqa: E402
 
 from xirl_core.errors import RunError  # noqa: E402
-from xirl_core.io import read_jsonl  # noqa: E402
+from xirl_core.run_folder import METRICS_FILE, read_metrics  # noqa: E402
 from xirl_core.viz.reward_plots import check_figure_path, save_figure, staged  # noqa: E402
 from xirl_core.viz.style import (  # noqa: E402
     BAND_ALPHA,
@@ -50,13 +50,12 @@ class Curve:
 
 def eval_points(run: Path) -> list[tuple[int, float]]:
     """(step, eval/success) of a run's evaluations so far; RunError if it has none."""
-    path = Path(run) / "metrics.jsonl"
-    if not path.is_file():
-        raise RunError(f"not an RL run (no metrics.jsonl): {run}")
-    points = [(int(r["step"]), float(r["eval/success"])) for r in read_jsonl(path)
+    if not (Path(run) / METRICS_FILE).is_file():
+        raise RunError(f"not an RL run (no {METRICS_FILE}): {run}")
+    points = [(int(r["step"]), float(r["eval/success"])) for r in read_metrics(run)
               if "eval/success" in r]  # fmt: skip
     if not points:
-        raise RunError(f"{run} has no evaluation yet (no eval/success in its metrics.jsonl)")
+        raise RunError(f"{run} has no evaluation yet (no eval/success in its {METRICS_FILE})")
     return points
 
 

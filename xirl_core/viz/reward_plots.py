@@ -29,12 +29,13 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 
+from xirl_core import run_folder as rf  # noqa: E402
 from xirl_core.data import frames as codec  # noqa: E402
 from xirl_core.data.video_input import VideoInput, distinct_labels, load_video  # noqa: E402
 from xirl_core.devices import resolve_device  # noqa: E402
 from xirl_core.errors import RunError, XirlError  # noqa: E402
+from xirl_core.folder_kinds import PRETRAINING_RUN  # noqa: E402
 from xirl_core.io import check_writable, temp_sibling  # noqa: E402
-from xirl_core.pretrain import run_folder as rf  # noqa: E402
 from xirl_core.reward import RewardModel, load_reward  # noqa: E402
 
 BATCH_FRAMES = 256
@@ -238,7 +239,7 @@ def check_run(run: Path | str) -> Path:
         raise RunError(f"run folder not found: {run}")
     if not run.is_dir():
         raise RunError(f"not a pretraining run (not a folder): {run}")
-    rf.load_config(run)
+    rf.read_config(run, PRETRAINING_RUN)
     return run
 
 

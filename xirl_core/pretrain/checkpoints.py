@@ -1,24 +1,19 @@
-"""The files of a pretraining run folder, and the one way to load its encoder back.
+"""The checkpoints of a pretraining run, and the one way to load its encoder back.
 
-    {run}/config.yaml          the resolved PretrainConfig (reloads equal)
-    {run}/metadata.json        what was trained on, versions, device, wall clock, status
-    {run}/metrics.jsonl        one JSON record per log / eval step ({"iter": n, ...})
     {run}/checkpoints/iter_{n:07d}.pt  model, optimiser, iteration, RNG states (torch, no
                                pickle of objects: loaded with weights_only=True); the
                                newest ``keep_checkpoints`` are kept, the last is "latest"
     {run}/checkpoints/best.pt  with early stopping only: the encoder of the lowest
                                valid/loss so far (and its iteration); then the run's model
-    {run}/tensorboard/         event files, when tensorboard is installed
-    {run}/goal.npy, reward.json  written by embed_goal (xirl_core.reward)
 
-Every file is written atomically, so a run killed at any moment leaves a folder that
-the next ``pretrain`` call resumes from its last checkpoint.
+The run folder's other files (config.yaml, metadata.json, metrics.jsonl) are
+``xirl_core.run_folder``'s. Every file is written atomically, so a run killed at any
+moment leaves a folder that the next ``pretrain`` call resumes from its last checkpoint.
 """
 
 from __future__ import annotations
 
 import io
-import json
 import re
 from pathlib import Path
 from typing import Any
@@ -26,18 +21,13 @@ from typing import Any
 import torch
 
 from xirl_core.checkpoint_files import load_torch_checkpoint
-from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.errors import CorruptCheckpointError, RunError
-from xirl_core.folder_kinds import PRETRAINING_RUN, refuse_other_kind
-from xirl_core.io import atomic_write_bytes, atomic_write_json, read_jsonl
+from xirl_core.folder_kinds import PRETRAINING_RUN
+from xirl_core.io import atomic_write_bytes
 from xirl_core.models.embedder import Embedder
 from xirl_core.pretrain.factory import build_encoder
+from xirl_core.run_folder import CHECKPOINT_DIR, CONFIG_FILE, read_config
 
-CONFIG_FILE = "config.yaml"
-METADATA_FILE = "metadata.json"
-METRICS_FILE = "metrics.jsonl"
-CHECKPOINT_DIR = "checkpoints"
-TENSORBOARD_DIR = "tensorboard"
 CHECKPOINT_PATTERN = re.compile(r"iter_(\d+)\.pt")
 BEST_CHECKPOINT = "best.pt"
 
@@ -67,29 +57,6 @@ def model_checkpoint(run_dir: Path) -> Path | None:
     """The checkpoint that is the run's model (goal, reward, evaluation): the best one of
     an early-stopping run, else the latest. Resuming always starts from the latest."""
     return best_checkpoint(run_dir) or latest_checkpoint(run_dir)
-
-
-def load_config(run_dir: Path) -> PretrainConfig:
-    refuse_other_kind(run_dir, PRETRAINING_RUN, RunError)
-    path = Path(run_dir) / CONFIG_FILE
-    if not path.is_file():
-        raise RunError(f"not a pretraining run (no {CONFIG_FILE}): {run_dir}")
-    return PretrainConfig.load_yaml(path)
-
-
-def load_metadata(run_dir: Path) -> dict[str, Any]:
-    refuse_other_kind(run_dir, PRETRAINING_RUN, RunError)  # an RL run has one too
-    path = Path(run_dir) / METADATA_FILE
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise RunError(f"not a pretraining run (no {METADATA_FILE}): {run_dir}") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise RunError(f"unreadable {path}: {exc}") from exc
-
-
-def write_metadata(run_dir: Path, metadata: dict[str, Any]) -> None:
-    atomic_write_json(Path(run_dir) / METADATA_FILE, metadata)
 
 
 def _torch_bytes(state: dict[str, Any]) -> bytes:
@@ -153,30 +120,12 @@ def newest_readable_checkpoint(
     return None
 
 
-def read_metrics(run_dir: Path) -> list[dict[str, Any]]:
-    """The complete records of metrics.jsonl (a torn last line is skipped)."""
-    return read_jsonl(Path(run_dir) / METRICS_FILE)
-
-
-def truncate_metrics(run_dir: Path, last_iter: int) -> None:
-    """Keep the records up to ``last_iter`` (those after the checkpoint are redone)."""
-    kept = [r for r in read_metrics(run_dir) if r.get("iter", 0) <= last_iter]
-    text = "".join(json.dumps(r, sort_keys=True) + "\n" for r in kept)
-    atomic_write_bytes(Path(run_dir) / METRICS_FILE, text.encode("utf-8"))
-
-
-def append_metrics(run_dir: Path, record: dict[str, Any]) -> None:
-    with open(Path(run_dir) / METRICS_FILE, "a", encoding="utf-8") as f:
-        f.write(json.dumps(record, sort_keys=True) + "\n")
-        f.flush()
-
-
 def load_embedder(
     run_dir: Path, device: str | torch.device = "cpu", checkpoint: Path | None = None
 ) -> Embedder:
     """The run's encoder with the weights of ``checkpoint`` (default: the run's model,
     ``model_checkpoint``), in eval mode, at its input size."""
-    config = load_config(run_dir)
+    config = read_config(run_dir, PRETRAINING_RUN)
     if checkpoint is None:
         checkpoint = model_checkpoint(run_dir)
     try:
@@ -193,5 +142,5 @@ def load_embedder(
     try:
         encoder.load_state_dict(state["model"])
     except (KeyError, RuntimeError) as exc:
-        raise RunError(f"checkpoint of {run_dir} does not fit its config.yaml: {exc}") from exc
+        raise RunError(f"checkpoint of {run_dir} does not fit its {CONFIG_FILE}: {exc}") from exc
     return Embedder(encoder, config.data.image_size, device)

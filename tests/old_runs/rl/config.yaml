@@ -1,0 +1,41 @@
+embodiment: longstick
+preset: null
+variant: TestLayout
+reward: env
+reward_run: null
+env_reward_weight: 1.0
+steps: 120
+seed_steps: 40
+num_envs: 4
+updates_per_step: 1.0
+frame_stack: 3
+max_episode_steps: 25
+eval_every: 120
+eval_episodes: 2
+eval_videos: 2
+video_size: 128
+log_every: 60
+checkpoint_every: 120
+device: cpu
+torch_threads: 1
+seed: 0
+sac:
+  hidden_sizes:
+  - 16
+  - 16
+  batch_size: 16
+  buffer_size: 1000000
+  lr: 0.0003
+  adam_betas:
+  - 0.9
+  - 0.999
+  init_temperature: 0.1
+  learn_temperature: true
+  target_entropy: null
+  log_std_min: -5.0
+  log_std_max: 2.0
+  discount: 0.99
+  tau: 0.005
+  critic_target_update_every: 2
+  actor_update_every: 1
+  precision: auto
