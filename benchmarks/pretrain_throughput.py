@@ -28,14 +28,10 @@ from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.data.frame_cache import CachedVideo, FrameCache
 from xirl_core.data.samplers import make_frame_sampler, sample_videos
+from xirl_core.encoder_runs import build_encoder
 from xirl_core.models.precision import FastEncoder, resolve_precision
 from xirl_core.pretrain.batches import BatchSource, gather_batch
-from xirl_core.pretrain.factory import (
-    build_algorithm,
-    build_augment,
-    build_encoder,
-    build_optimizer,
-)
+from xirl_core.pretrain.factory import build_algorithm, build_augment, build_optimizer
 
 
 def synthetic_cache(size: int, frames: int, videos: int = 8) -> FrameCache:

@@ -24,9 +24,9 @@ import torch
 
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
+from xirl_core.encoder_runs import build_encoder
 from xirl_core.models.embedder import Embedder
 from xirl_core.preprocess import preprocess_frames
-from xirl_core.pretrain.factory import build_encoder
 from xirl_core.reward.model import GoalDistanceReward
 
 RENDER_SIZE = {"cpu": 96, "paper": 384}

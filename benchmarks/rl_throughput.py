@@ -41,9 +41,9 @@ import torch
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.config.rl import SAC_PRESETS, SACConfig, rl_preset
+from xirl_core.encoder_runs import build_encoder
 from xirl_core.models.embedder import Embedder
 from xirl_core.models.precision import FastEncoder, cpu_has_bf16_units
-from xirl_core.pretrain.factory import build_encoder
 from xirl_core.reward.model import GoalDistanceReward
 from xirl_core.rl import ReplayBuffer, make_agent, resolve_device, train_sac
 

@@ -14,9 +14,9 @@ from test_resnet import fake_checkpoint
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.errors import RunError
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
 from xirl_core.reward import embed_goal, load_reward
 from xirl_core.rl.reward_choice import reward_layer
@@ -51,7 +51,7 @@ def test_the_run_holds_the_checkpoints_backbone_and_embeds_512_d(
     hub, tiny_dataset, tmp_path, one_thread
 ):
     run = pretrain(algo_config(tiny_dataset, "imagenet"), tmp_path / "run")
-    state = ckpt.load_checkpoint(run)
+    state = encoder_runs.load_checkpoint(run)
     assert state["iteration"] == 0 and not any(k.startswith("head.") for k in state["model"])
     saved = imagenet_like(seed=3)
     for key, value in state["model"].items():
@@ -62,7 +62,7 @@ def test_the_run_holds_the_checkpoints_backbone_and_embeds_512_d(
     records = rf.read_metrics(run)
     assert [r["iter"] for r in records] == [0]
     assert "valid/tau_cross/gripper" in records[0] and "valid/loss" not in records[0]
-    embedder = ckpt.load_embedder(run)
+    embedder = encoder_runs.load_embedder(run)
     assert embedder.embedding_dim == 512
     features = embedder.embed(np.zeros((2, 24, 24, 3), np.uint8))
     assert features.shape == (2, 512) and bool(torch.isfinite(features).all())
@@ -80,7 +80,7 @@ def test_an_explicit_weights_file_is_used(tiny_dataset, tmp_path, monkeypatch, o
     torch.save(fake_checkpoint(seed=5), weights)
     config = algo_config(tiny_dataset, "imagenet", {"model": {"weights": str(weights)}})
     run = pretrain(config, tmp_path / "run")
-    conv = ckpt.load_checkpoint(run)["model"]["conv1.weight"]
+    conv = encoder_runs.load_checkpoint(run)["model"]["conv1.weight"]
     assert torch.equal(conv, fake_checkpoint(seed=5)["conv1.weight"])
 
 

@@ -20,19 +20,20 @@ from test_algo_registry import (
     steps_lower_the_loss,
 )
 
+from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.algos.base import VideoBatch
 from xirl_core.algos.lifs import DECODERS, LIFS, FeatureDecoder, LIFSLossConfig, UNetDecoder
 from xirl_core.config.base import flatten
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import RESUMABLE_FIELDS, PretrainConfig, pretrain_preset
+from xirl_core.encoder_runs import build_encoder
 from xirl_core.errors import RunError, XirlError
 from xirl_core.losses.lifs import invariance_loss, lifs_loss
 from xirl_core.models.encoders import ENCODERS
 from xirl_core.models.precision import FastEncoder
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
-from xirl_core.pretrain.factory import build_algorithm, build_encoder
+from xirl_core.pretrain.factory import build_algorithm
 from xirl_core.reward import embed_goal, load_reward
 
 
@@ -189,7 +190,7 @@ def test_decoder_is_checkpointed_and_a_resumed_run_is_exact(tiny_dataset, tmp_pa
     whole = pretrain(algo_config(tiny_dataset, "lifs"), tmp_path / "whole")
     part = pretrain(algo_config(tiny_dataset, "lifs", {"train": {"max_iters": 3}}), tmp_path / "p")
     pretrain(algo_config(tiny_dataset, "lifs"), part)
-    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(part)
+    a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(part)
     assert a["iteration"] == b["iteration"]
     for key in ("model", "algo_modules"):
         assert set(a[key]) == set(b[key]) and all(
@@ -197,21 +198,21 @@ def test_decoder_is_checkpointed_and_a_resumed_run_is_exact(tiny_dataset, tmp_pa
         )
     assert any(k.startswith("decoder.blocks.") for k in a["algo_modules"])  # the U-Net
     assert a["early_stopping"] == b["early_stopping"]
-    best_a = torch.load(ckpt.best_checkpoint(whole), weights_only=True)
-    best_b = torch.load(ckpt.best_checkpoint(part), weights_only=True)
+    best_a = torch.load(encoder_runs.best_checkpoint(whole), weights_only=True)
+    best_b = torch.load(encoder_runs.best_checkpoint(part), weights_only=True)
     assert best_a["iteration"] == best_b["iteration"]
     assert all(torch.equal(v, best_b["model"][k]) for k, v in best_a["model"].items())
 
 
 def test_the_best_weights_are_the_runs_model(tiny_dataset, tmp_path, one_thread):
     run = pretrain(algo_config(tiny_dataset, "lifs"), tmp_path / "run")
-    best = torch.load(ckpt.best_checkpoint(run), weights_only=True)
+    best = torch.load(encoder_runs.best_checkpoint(run), weights_only=True)
     evals = [r for r in rf.read_metrics(run) if "valid/loss" in r]
     lowest = min(evals, key=lambda r: r["valid/loss"])
     assert best["iteration"] == lowest["iter"]
     assert best["valid_loss"] == pytest.approx(lowest["valid/loss"])
-    assert ckpt.model_checkpoint(run) == ckpt.best_checkpoint(run)
-    embedder = ckpt.load_embedder(run)
+    assert encoder_runs.model_checkpoint(run) == encoder_runs.best_checkpoint(run)
+    embedder = encoder_runs.load_embedder(run)
     assert all(torch.equal(v, embedder.encoder.state_dict()[k]) for k, v in best["model"].items())
     info = embed_goal(run)
     assert info["checkpoint"] == "checkpoints/best.pt"
@@ -253,7 +254,7 @@ def test_a_run_folder_written_before_the_unet_resumes_with_its_pooled_decoder(
         pretrain(algo_config(tiny_dataset, "lifs"), old)
     resumed = resolve_layers(PretrainConfig, saved, {"train": {"max_iters": 6}})
     pretrain(resumed, old)
-    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(old)
+    a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(old)
     assert a["iteration"] == b["iteration"]
     assert any(k.startswith("decoder.project.") for k in b["algo_modules"])
     for key in ("model", "algo_modules"):

@@ -16,10 +16,11 @@ from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import FRAME_SAMPLERS, make_frame_sampler
+from xirl_core.encoder_runs import build_encoder
 from xirl_core.models.encoders import ENCODERS
 from xirl_core.pretrain import pretrain
 from xirl_core.pretrain.batches import fixed_batches
-from xirl_core.pretrain.factory import build_algorithm, build_encoder
+from xirl_core.pretrain.factory import build_algorithm
 from xirl_core.reward import REWARD_KINDS, embed_goal, load_reward
 from xirl_core.rl.reward_choice import reward_layer
 

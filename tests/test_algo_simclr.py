@@ -15,12 +15,12 @@ from test_algo_registry import (
     steps_lower_the_loss,
 )
 
+from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.errors import XirlError
 from xirl_core.losses.simclr import nt_xent_loss
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
 from xirl_core.pretrain.batches import BatchSource
 from xirl_core.pretrain.factory import build_augment
@@ -89,7 +89,7 @@ def test_a_resumed_run_ends_where_an_uninterrupted_one_does(tiny_dataset, tmp_pa
         algo_config(tiny_dataset, "simclr", {"train": {"max_iters": 3}}), tmp_path / "p"
     )
     pretrain(algo_config(tiny_dataset, "simclr"), part)
-    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(part)
+    a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(part)
     assert a["iteration"] == b["iteration"] == 6
     assert all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())
     losses = [r["valid/loss"] for r in rf.read_metrics(whole) if "valid/loss" in r]

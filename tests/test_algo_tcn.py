@@ -11,11 +11,11 @@ from test_algo_registry import (
     steps_lower_the_loss,
 )
 
+from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.errors import XirlError
 from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.losses.tcn import draw_negatives, tcn_loss
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
 
 # Six unit vectors: frames 0-1 at (1, 0), 2-3 at (0.6, 0.8), 4-5 at (0, 1).
@@ -80,7 +80,7 @@ def test_run_uses_windows_and_resumes_to_the_same_weights(tiny_dataset, tmp_path
     whole = pretrain(algo_config(tiny_dataset, "tcn", {"train": {"max_iters": 6}}), tmp_path / "a")
     part = pretrain(algo_config(tiny_dataset, "tcn", {"train": {"max_iters": 3}}), tmp_path / "b")
     pretrain(algo_config(tiny_dataset, "tcn", {"train": {"max_iters": 6}}), part)
-    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(part)
+    a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(part)
     assert a["iteration"] == b["iteration"] == 6
     assert all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())
     assert rf.read_config(whole, PRETRAINING_RUN).data.frames_per_video == 6

@@ -12,10 +12,10 @@ from conftest import moving_square, tiny_pretrain_args
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data import frames as codec
-from xirl_core.pretrain import checkpoints as ckpt
 
 TINY = [*tiny_pretrain_args(16), "--max-iters", "2"]
 
@@ -83,7 +83,7 @@ def test_resume_continues_and_an_existing_run_needs_it(tiny_dataset, tmp_path):
     assert again.exit_code == 1 and "already holds a run; add --resume" in again.stderr
     more = run("--resume", "--out", out, "--max-iters", "4")
     assert more.exit_code == 0, more.output
-    assert ckpt.load_checkpoint(tmp_path / "run")["iteration"] == 4
+    assert encoder_runs.load_checkpoint(tmp_path / "run")["iteration"] == 4
     changed = run("--resume", "--out", out, "--max-iters", "5", "--set", "loss.temperature=0.3")
     assert changed.exit_code == 1 and "loss.temperature: 0.1 -> 0.3" in changed.stderr
 
@@ -98,7 +98,7 @@ def test_a_run_resumes_from_any_directory(tiny_dataset, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     more = run("--resume", "--out", "project/run", "--max-iters", "3")
     assert more.exit_code == 0, more.output
-    assert ckpt.load_checkpoint(tmp_path / "project" / "run")["iteration"] == 3
+    assert encoder_runs.load_checkpoint(tmp_path / "project" / "run")["iteration"] == 3
 
 
 def test_an_older_run_with_relative_paths_still_resumes(tiny_dataset, tmp_path, monkeypatch):
@@ -115,7 +115,7 @@ def test_an_older_run_with_relative_paths_still_resumes(tiny_dataset, tmp_path, 
         more = run(*command, "--out", "run", "--max-iters", str(iters))
         assert more.exit_code == 0, more.output
         assert PretrainConfig.load_yaml(path).data.root == tmp_path / "data"
-        assert ckpt.load_checkpoint(tmp_path / "run")["iteration"] == iters
+        assert encoder_runs.load_checkpoint(tmp_path / "run")["iteration"] == iters
 
 
 @pytest.mark.parametrize(

@@ -115,10 +115,10 @@ def collapsed(tiny_dataset, tmp_path):
     """A run whose encoder maps every frame to about one point: its head's weights are
     1e-6 of what they were, so every embedding is the head's bias give or take 1e-7
     (how a collapsed run ends: its weights decayed to ~0 before its bias did)."""
-    from xirl_core.pretrain import checkpoints as ckpt
+    from xirl_core import encoder_runs
 
     run = pretrain(tiny_config(tiny_dataset, max_iters=1), tmp_path / "collapsed")
-    path = ckpt.model_checkpoint(run)
+    path = encoder_runs.model_checkpoint(run)
     state = torch.load(path, weights_only=True)
     state["model"]["head.weight"].mul_(1e-6)
     torch.save(state, path)

@@ -16,9 +16,9 @@ from test_pretrain import tiny_config
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core import encoder_runs
 from xirl_core.errors import CorruptCheckpointError
 from xirl_core.io import read_jsonl
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
 from xirl_core.reward import embed_goal, load_reward
 from xirl_core.rl import checkpoint as rl_checkpoint
@@ -64,9 +64,9 @@ def test_a_resume_falls_back_to_the_newest_checkpoint_that_loads(damaged, one_th
     assert len(warnings) == 1, result.stderr
     assert f"{newest} is corrupt" in warnings[0] and f"resuming from {older}" in warnings[0]
     assert "resuming" in result.stderr and "at iteration 2" in result.stderr
-    assert ckpt.load_checkpoint(damaged)["iteration"] == 4
+    assert encoder_runs.load_checkpoint(damaged)["iteration"] == 4
     # the corrupt file is gone (iteration 3 is no multiple of checkpoint_every 2)
-    assert [p.name for p in ckpt.list_checkpoints(damaged)] == [
+    assert [p.name for p in encoder_runs.list_checkpoints(damaged)] == [
         "iter_0000002.pt",
         "iter_0000004.pt",
     ]

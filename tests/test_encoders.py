@@ -76,8 +76,8 @@ def test_the_cpu_encoders_initial_spread_does_not_shrink_with_the_image_size():
 
     from xirl_core.config.layers import resolve_layers
     from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
+    from xirl_core.encoder_runs import build_encoder
     from xirl_core.preprocess import frames_to_tensor
-    from xirl_core.pretrain.factory import build_encoder
 
     def spread(size: int) -> float:
         config = resolve_layers(

@@ -20,6 +20,7 @@ from test_pretrain import tiny_config  # noqa: E402 (tests share the tiny config
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core import encoder_runs
 from xirl_core.errors import RunError, XirlError
 from xirl_core.folder_lock import (
     LOCK_NAME,
@@ -28,7 +29,6 @@ from xirl_core.folder_lock import (
     has_entries,
     wait_unlocked,
 )
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
 from xirl_core.pretrain.trainer import _Trainer
 from xirl_core.sweep.runner import LOCK_NAME as SWEEP_LOCK
@@ -233,7 +233,7 @@ def test_a_holder_that_comes_after_the_checks_is_caught_at_the_claim(
             pretrain(tiny_config(tiny_dataset, max_iters=4), out, on_start=claim)
         assert {k: v for k, v in snapshot(out).items() if k != LOCK_NAME} == before
     pretrain(tiny_config(tiny_dataset, max_iters=4), out)  # then a resume goes on as before
-    assert ckpt.load_checkpoint(out)["iteration"] == 4
+    assert encoder_runs.load_checkpoint(out)["iteration"] == 4
 
 
 def test_a_checkpoint_written_while_the_inputs_were_read_stops_the_resume(
@@ -245,7 +245,7 @@ def test_a_checkpoint_written_while_the_inputs_were_read_stops_the_resume(
 
     def prepare_while_another_trains(self) -> None:
         prepare(self)
-        latest = ckpt.latest_checkpoint(out)
+        latest = encoder_runs.latest_checkpoint(out)
         shutil.copy(latest, latest.with_name("iter_0000003.pt"))  # its newer checkpoint
 
     monkeypatch.setattr(_Trainer, "prepare", prepare_while_another_trains)

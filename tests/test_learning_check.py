@@ -13,10 +13,10 @@ from test_pretrain import tiny_config  # noqa: E402 (tests share the tiny config
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core import encoder_runs
 from xirl_core.algos import ALGORITHMS
 from xirl_core.algos.base import VideoBatch
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
 from xirl_core.pretrain.factory import build_algorithm
 from xirl_core.pretrain.learning_check import (
@@ -121,7 +121,7 @@ def test_early_stopping_never_keeps_an_evaluation_that_is_not_learning(
         tiny_dataset, max_iters=18, early_stopping_patience=2, learning_check_after=3
     )
     run = pretrain(config, tmp_path / "run", on_note=notes.append)
-    best = torch.load(ckpt.best_checkpoint(run), weights_only=True)
+    best = torch.load(encoder_runs.best_checkpoint(run), weights_only=True)
     assert best["iteration"] == 9  # 6 had a lower loss than 3 and 0, but learned nothing
     warnings = [n for n in notes if n.startswith("warning:")]
     assert len(warnings) == 1 and "not learning at iteration 3" in warnings[0]

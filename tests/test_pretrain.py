@@ -14,16 +14,17 @@ import pytest
 import torch
 from conftest import make_dataset
 
+from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.algos import ALGORITHMS
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import make_frame_sampler
+from xirl_core.encoder_runs import build_encoder
 from xirl_core.errors import DatasetError, RunError, XirlError
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain, training_embodiments, write_untrained_run
 from xirl_core.pretrain.batches import BatchSource, fixed_batches
-from xirl_core.pretrain.factory import build_algorithm, build_augment, build_encoder
+from xirl_core.pretrain.factory import build_algorithm, build_augment
 
 CPU = torch.device("cpu")
 TIMING = ("time_s", "train/s_per_iter", "train/data_share")  # differ run to run
@@ -150,7 +151,10 @@ def test_run_folder_contents(tiny_dataset, tmp_path):
     assert meta["init_weights"] == "random" and meta["precision"] in ("fp32", "bf16")
     assert meta["dataset_manifest_sha256"] is None  # the hand-made dataset has no manifest
     assert meta["versions"]["code"].startswith(meta["versions"]["xirl"])
-    assert [p.name for p in ckpt.list_checkpoints(run)] == ["iter_0000003.pt", "iter_0000006.pt"]
+    assert [p.name for p in encoder_runs.list_checkpoints(run)] == [
+        "iter_0000003.pt",
+        "iter_0000006.pt",
+    ]
     state = torch.load(run / "checkpoints" / "iter_0000006.pt", weights_only=True)
     assert state["iteration"] == 6 and {"model", "optimizer", "rng"} <= set(state)
 
@@ -158,8 +162,11 @@ def test_run_folder_contents(tiny_dataset, tmp_path):
 def test_only_the_newest_checkpoints_are_kept(tiny_dataset, tmp_path):
     config = tiny_config(tiny_dataset, checkpoint_every=1, keep_checkpoints=2, eval_videos=0)
     run = pretrain(config, tmp_path / "run")
-    assert [p.name for p in ckpt.list_checkpoints(run)] == ["iter_0000005.pt", "iter_0000006.pt"]
-    assert ckpt.latest_checkpoint(run).name == "iter_0000006.pt"
+    assert [p.name for p in encoder_runs.list_checkpoints(run)] == [
+        "iter_0000005.pt",
+        "iter_0000006.pt",
+    ]
+    assert encoder_runs.latest_checkpoint(run).name == "iter_0000006.pt"
 
 
 def test_the_held_out_embodiment_is_evaluated_not_trained(tiny_dataset, tmp_path):
@@ -189,16 +196,16 @@ def test_a_killed_run_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_path
     proc = subprocess.Popen([sys.executable, "-c", KILLABLE_RUN, str(config_file), str(killed)])
     try:
         deadline = time.monotonic() + 60
-        while not ckpt.list_checkpoints(killed) and time.monotonic() < deadline:
+        while not encoder_runs.list_checkpoints(killed) and time.monotonic() < deadline:
             time.sleep(0.05)
         proc.kill()  # SIGKILL: no chance to clean up
     finally:
         proc.wait()
-    cut = ckpt.load_checkpoint(killed)["iteration"]
+    cut = encoder_runs.load_checkpoint(killed)["iteration"]
     assert proc.returncode != 0 and 0 < cut < 12
     pretrain(config, killed)
     whole = pretrain(config, tmp_path / "whole")
-    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(killed)
+    a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(killed)
     assert b["iteration"] == 12
     assert all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())
     strip = [
@@ -215,9 +222,9 @@ def test_a_killed_run_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_path
 def test_a_resumed_run_ends_where_an_uninterrupted_one_does(tiny_dataset, tmp_path):
     whole = pretrain(tiny_config(tiny_dataset, max_iters=8), tmp_path / "whole")
     part = pretrain(tiny_config(tiny_dataset, max_iters=3), tmp_path / "part")
-    assert ckpt.load_checkpoint(part)["iteration"] == 3
+    assert encoder_runs.load_checkpoint(part)["iteration"] == 3
     pretrain(tiny_config(tiny_dataset, max_iters=8), part)
-    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(part)
+    a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(part)
     assert b["iteration"] == 8
     for key, value in a["model"].items():
         assert torch.equal(value, b["model"][key]), key
@@ -235,8 +242,8 @@ def test_a_resume_between_two_records_logs_the_uninterrupted_records(tiny_datase
     whole = pretrain(config, tmp_path / "whole")
     cut = tmp_path / "cut"
     shutil.copytree(whole, cut)
-    ckpt.latest_checkpoint(cut).unlink()  # as if stopped at iteration 6
-    assert ckpt.load_checkpoint(cut)["log_window"]["frames"] == [6, 6]
+    encoder_runs.latest_checkpoint(cut).unlink()  # as if stopped at iteration 6
+    assert encoder_runs.load_checkpoint(cut)["log_window"]["frames"] == [6, 6]
     pretrain(config, cut)
     timeless = [
         [{k: v for k, v in r.items() if k not in TIMING} for r in rf.read_metrics(run)]
@@ -257,9 +264,9 @@ def test_resume_drops_metrics_logged_after_the_checkpoint(tiny_dataset, tmp_path
 
 def test_finished_run_called_again_changes_nothing(tiny_dataset, tmp_path):
     run = pretrain(tiny_config(tiny_dataset, max_iters=2), tmp_path / "run")
-    before = ckpt.latest_checkpoint(run).read_bytes()
+    before = encoder_runs.latest_checkpoint(run).read_bytes()
     pretrain(tiny_config(tiny_dataset, max_iters=2), run)
-    assert ckpt.latest_checkpoint(run).read_bytes() == before
+    assert encoder_runs.latest_checkpoint(run).read_bytes() == before
     with pytest.raises(RunError, match="past max_iters 1"):
         pretrain(tiny_config(tiny_dataset, max_iters=1), run)
 
@@ -283,10 +290,10 @@ def test_untrained_control_has_the_seeded_initial_weights(tiny_dataset, tmp_path
     assert PretrainConfig.load_yaml(run / "config.yaml").train.max_iters == 0
     torch.manual_seed(config.train.seed)
     fresh = build_encoder(config.model).state_dict()
-    saved = ckpt.load_checkpoint(run)["model"]
+    saved = encoder_runs.load_checkpoint(run)["model"]
     assert all(torch.equal(fresh[k], saved[k]) for k in fresh)
     assert [r["iter"] for r in rf.read_metrics(run)] == [0]
-    embedder = ckpt.load_embedder(run)
+    embedder = encoder_runs.load_embedder(run)
     out = embedder.embed(np.zeros((2, 24, 24, 3), np.uint8))
     assert out.shape == (2, 8)
 
@@ -357,23 +364,23 @@ def test_early_stopping_keeps_the_best_weights_as_the_model(
     notes = []
     config = tiny_config(tiny_dataset, max_iters=30, early_stopping_patience=2, log_every=3)
     run = pretrain(config, tmp_path / "run", on_note=notes.append)
-    latest = ckpt.load_checkpoint(run)
+    latest = encoder_runs.load_checkpoint(run)
     assert latest["iteration"] == 15  # 12 and 15 brought no new best after 9
     assert latest["early_stopping"] == {"best_loss": 0.4, "best_iter": 9, "evals_since_best": 2}
-    best = torch.load(ckpt.best_checkpoint(run), weights_only=True)
+    best = torch.load(encoder_runs.best_checkpoint(run), weights_only=True)
     assert best["iteration"] == 9 and best["valid_loss"] == 0.4
-    assert ckpt.model_checkpoint(run) == run / "checkpoints" / "best.pt"
+    assert encoder_runs.model_checkpoint(run) == run / "checkpoints" / "best.pt"
     assert any(not torch.equal(v, latest["model"][k]) for k, v in best["model"].items())
-    embedder = ckpt.load_embedder(run)
+    embedder = encoder_runs.load_embedder(run)
     assert all(torch.equal(v, embedder.encoder.state_dict()[k]) for k, v in best["model"].items())
     meta = json.loads((run / "metadata.json").read_text())
     assert meta["stopped_early"] and meta["iterations"] == 15
     assert meta["model_checkpoint"] == "checkpoints/best.pt"
     assert "stopped early at iteration 15" in notes[-1] and "iteration 9" in notes[-1]
     assert max(r["iter"] for r in rf.read_metrics(run)) == 15
-    before = ckpt.latest_checkpoint(run).read_bytes()
+    before = encoder_runs.latest_checkpoint(run).read_bytes()
     pretrain(config, run)  # a stopped run called again changes nothing
-    assert ckpt.latest_checkpoint(run).read_bytes() == before
+    assert encoder_runs.latest_checkpoint(run).read_bytes() == before
 
 
 def test_a_resumed_early_stopping_run_stops_where_an_uninterrupted_one_does(
@@ -385,13 +392,13 @@ def test_a_resumed_early_stopping_run_stops_where_an_uninterrupted_one_does(
     part = pretrain(
         tiny_config(tiny_dataset, max_iters=6, early_stopping_patience=2), tmp_path / "part"
     )
-    assert ckpt.load_checkpoint(part)["iteration"] == 6
+    assert encoder_runs.load_checkpoint(part)["iteration"] == 6
     pretrain(tiny_config(tiny_dataset, max_iters=30, early_stopping_patience=2), part)
-    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(part)
+    a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(part)
     assert a["iteration"] == b["iteration"] == 15
     assert all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())
-    best_a = torch.load(ckpt.best_checkpoint(whole), weights_only=True)
-    best_b = torch.load(ckpt.best_checkpoint(part), weights_only=True)
+    best_a = torch.load(encoder_runs.best_checkpoint(whole), weights_only=True)
+    best_b = torch.load(encoder_runs.best_checkpoint(part), weights_only=True)
     assert best_a["iteration"] == best_b["iteration"] == 9
     assert all(torch.equal(v, best_b["model"][k]) for k, v in best_a["model"].items())
 

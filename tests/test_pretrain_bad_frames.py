@@ -12,10 +12,10 @@ from conftest import make_dataset, tiny_pretrain_args
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core import encoder_runs
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.errors import DatasetError
 from xirl_core.io import is_temp_name
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain import pretrain
 
 TINY = tiny_pretrain_args(32, "model.encoder=small_cnn", "train.eval_videos=2")
@@ -76,7 +76,7 @@ def test_a_corrupt_frame_of_a_new_run_leaves_no_folder_and_no_cache_entry(data, 
     bad.write_bytes(good)
     fixed = run("--data", str(data), "--out", str(out), "--max-iters", "2", *TINY)
     assert fixed.exit_code == 0, fixed.output
-    assert ckpt.load_checkpoint(out)["iteration"] == 2
+    assert encoder_runs.load_checkpoint(out)["iteration"] == 2
     assert any(n.startswith(f"{video}-") for n in cached_names(data, split, "longstick"))
 
 
@@ -85,7 +85,7 @@ def test_a_corrupt_frame_leaves_a_resumed_run_as_it_was(data, tmp_path):
     first = run("--data", str(data), "--out", str(out), "--max-iters", "2", *TINY)
     assert first.exit_code == 0, first.output
     files = sorted(p for p in out.rglob("*") if p.is_file())
-    assert out / "config.yaml" in files and ckpt.latest_checkpoint(out) in files
+    assert out / "config.yaml" in files and encoder_runs.latest_checkpoint(out) in files
     before = {p: p.read_bytes() for p in files}
     bad = data / "train" / "gripper" / "1" / "0.png"
     good = corrupt(bad)
@@ -100,7 +100,7 @@ def test_a_corrupt_frame_leaves_a_resumed_run_as_it_was(data, tmp_path):
     bad.write_bytes(good)
     again = run("--resume", "--out", str(out), "--max-iters", "4")
     assert again.exit_code == 0, again.output
-    assert ckpt.load_checkpoint(out)["iteration"] == 4
+    assert encoder_runs.load_checkpoint(out)["iteration"] == 4
 
 
 def test_an_existing_empty_folder_is_left_empty(data, tmp_path):

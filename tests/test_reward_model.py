@@ -9,6 +9,7 @@ import pytest
 import torch
 from test_pretrain import tiny_config  # noqa: E402 (tests share the tiny config)
 
+from xirl_core import encoder_runs
 from xirl_core import load_reward as lazily_exported
 from xirl_core.data import list_videos
 from xirl_core.errors import FramesError, RewardError
@@ -36,7 +37,7 @@ def test_goal_files_and_their_values(run, tiny_dataset):
     assert goal.shape == (8,) and goal.dtype == np.float32
     records = list_videos(tiny_dataset, "train")
     assert info["num_videos"] == len(records) == 8
-    embedder = ckpt.load_embedder(run)
+    embedder = encoder_runs.load_embedder(run)
     lasts = np.stack([r.load_frames()[-1] for r in records])
     firsts = np.stack([r.load_frames()[0] for r in records])
     expected_goal = embedder.embed(lasts).mean(0)
@@ -109,7 +110,7 @@ def test_refuses_a_checkpoint_changed_since_the_goal(run, tmp_path):
 
     copy = tmp_path / "changed"
     shutil.copytree(run, copy)
-    state = ckpt.load_checkpoint(copy)
+    state = encoder_runs.load_checkpoint(copy)
     state["iteration"] = 1
     ckpt.save_checkpoint(copy, state)
     with pytest.raises(RewardError, match=r"not the one .* was embedded with .*`xirl embed-goal"):
@@ -153,4 +154,4 @@ def test_reward_kinds_registry_and_a_version_1_reward_file(run, tmp_path):
     with pytest.raises(RewardError, match="unknown reward kind 'progress'.*goal_probability"):
         load_reward(copy)
     with pytest.raises(RewardError, match="needs an encoder with one output"):
-        GoalProbabilityReward(ckpt.load_embedder(run))
+        GoalProbabilityReward(encoder_runs.load_embedder(run))

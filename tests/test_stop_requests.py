@@ -13,7 +13,7 @@ from conftest import tiny_rl_config
 from test_pretrain import tiny_config
 
 from xirl_cli.runs import terminate_as_interrupt
-from xirl_core.pretrain import checkpoints as ckpt
+from xirl_core import encoder_runs
 from xirl_core.pretrain import pretrain
 from xirl_core.rl import train_sac
 from xirl_core.rl.checkpoint import load_checkpoint
@@ -67,11 +67,11 @@ def test_an_interrupted_pretraining_saves_its_iteration_and_resumes_exactly(tiny
     with terminate_as_interrupt(), pytest.raises(KeyboardInterrupt):  # as the CLI runs it
         pretrain(config, cut, on_log=sigterm_at_3)
     # no periodic checkpoint before the end (every 100): this one is the signal's
-    assert ckpt.load_checkpoint(cut)["iteration"] == 3
+    assert encoder_runs.load_checkpoint(cut)["iteration"] == 3
     assert json.loads((cut / "metadata.json").read_text())["status"] == "running"
     pretrain(config, cut)
     whole = pretrain(config, tmp_path / "whole")
-    a, b = ckpt.load_checkpoint(whole), ckpt.load_checkpoint(cut)
+    a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(cut)
     assert b["iteration"] == 8
     assert all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())
 

@@ -6,8 +6,8 @@
     {run}/metrics.jsonl   one JSON object per line, keyed by "iter" (pretraining) or
                           "step" (RL): ``STEP_KEYS``
     {run}/checkpoints/    each kind names its own files: ``iter_N.pt`` and ``best.pt``
-                          (``xirl_core.pretrain.checkpoints``), ``latest.pt``,
-                          ``previous.pt`` and buffer folders (``xirl_core.rl.checkpoint``)
+                          (``xirl_core.encoder_runs``), ``latest.pt``, ``previous.pt``
+                          and buffer folders (``xirl_core.rl.checkpoint``)
 
 and each kind's own: a pretraining run's ``tensorboard/`` and, from ``embed-goal``,
 ``goal.npy`` and ``reward.json``; an RL run's ``videos/``.

@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 import xmagical
+from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.config.smoke import capped
 from xirl_core.data.dataset import VideoRecord, list_embodiments, list_videos
@@ -37,7 +38,6 @@ from xirl_core.evaluation.scenes import check_scenes
 from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.io import atomic_write_json
 from xirl_core.models.embedder import Embedder
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.reward.goal import REWARD_FILE
 from xirl_core.reward.model import RewardModel, load_reward
 
@@ -78,7 +78,7 @@ def evaluate_encoder(
         raise DatasetError(
             f"the scene check places X-MAGICAL scenes; {root} is not an X-MAGICAL dataset"
         )
-    embedder = reward.embedder if reward is not None else ckpt.load_embedder(run, device)
+    embedder = reward.embedder if reward is not None else encoder_runs.load_embedder(run, device)
     say = on_progress or (lambda _text: None)
     records = {e: list_videos(root, split, [e])[:max_videos] for e in chosen}
     embs: dict[str, list[np.ndarray]] = {}

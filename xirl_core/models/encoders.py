@@ -1,7 +1,7 @@
 """Image encoders phi: float frames (N, 3, H, W) in [0, 1] -> embeddings (N, D).
 
 ``ENCODERS`` maps a config name to a constructor taking plain keyword arguments
-(``xirl_core.pretrain.factory.build_encoder`` is the one place that reads the config):
+(``xirl_core.encoder_runs.build_encoder`` is the one place that reads the config):
 ``small_cnn`` (below, trained from scratch) and ``resnet18`` (``xirl_core.models.resnet``,
 torchvision parameter names, so an ImageNet checkpoint can be loaded into it).
 Every encoder uses BatchNorm: the trainer keeps it in training mode on the B*T frames

@@ -17,22 +17,19 @@ from pathlib import Path
 
 import torch
 
+from xirl_core import encoder_runs
 from xirl_core.algos import ALGORITHMS
 from xirl_core.config.base import absolute_paths, settings_diff
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.dataset import list_embodiments, list_splits, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.devices import resolve_device
+from xirl_core.encoder_runs import build_encoder
 from xirl_core.errors import DatasetError, RunError
 from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.folder_lock import check_unlocked, has_entries
 from xirl_core.models.resnet import find_imagenet_checkpoint
-from xirl_core.pretrain import checkpoints as ckpt
-from xirl_core.pretrain.factory import (
-    build_encoder,
-    initialise_encoder,
-    missing_imagenet_checkpoint,
-)
+from xirl_core.pretrain.factory import initialise_encoder, missing_imagenet_checkpoint
 from xirl_core.run_folder import CONFIG_FILE, read_config
 
 
@@ -75,7 +72,7 @@ def preflight(config: PretrainConfig, run: Path) -> None:
     imagenet = (
         find_imagenet_checkpoint(config.model.weights) if config.model.init == "imagenet" else None
     )
-    if imagenet is not None and ckpt.latest_checkpoint(run) is None:
+    if imagenet is not None and encoder_runs.latest_checkpoint(run) is None:
         # Reads (and checks) the file the trainer will load (a resume loads none), so a bad
         # one fails here; under its own RNG state, so the caller's is untouched.
         with torch.random.fork_rng(devices=[]):
@@ -125,8 +122,8 @@ def check_folder(run: Path, config: PretrainConfig) -> None:
                 f"{run} holds a run with other settings ({'; '.join(diff)}); "
                 "use another folder, or the same settings to resume it"
             )
-        latest = ckpt.latest_checkpoint(run)
-        match = ckpt.CHECKPOINT_PATTERN.fullmatch(latest.name) if latest else None
+        latest = encoder_runs.latest_checkpoint(run)
+        match = encoder_runs.CHECKPOINT_PATTERN.fullmatch(latest.name) if latest else None
         done = int(match.group(1)) if match else 0  # the name is the checkpoint's iteration
         if done > config.train.max_iters:
             raise RunError(

@@ -1,4 +1,6 @@
-"""The one place that turns a PretrainConfig into the plain arguments of library objects.
+"""The one place that turns a PretrainConfig into the plain arguments of library objects
+(but the encoder's: ``xirl_core.encoder_runs.build_encoder``, which loading a run needs
+too).
 
 Library classes (encoders, algorithms, augment ops, samplers) take plain values, never
 config objects, so they can be used and tested on their own.
@@ -21,18 +23,11 @@ from xirl_core.data.augment import (
     RandomResizedCrop,
     VideoAugment,
 )
-from xirl_core.models.encoders import ENCODERS
 from xirl_core.models.resnet import (
     find_imagenet_checkpoint,
     imagenet_search_dir,
     load_imagenet_weights,
 )
-
-
-def build_encoder(model: ModelConfig) -> nn.Module:
-    """The encoder with random weights (``width``/``depth`` None: the encoder's own)."""
-    sizes = {k: v for k, v in (("width", model.width), ("depth", model.depth)) if v is not None}
-    return ENCODERS[model.encoder](embedding_dim=model.embedding_dim, **sizes)
 
 
 def missing_imagenet_checkpoint() -> str:

@@ -12,8 +12,8 @@ import torch
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.dataset import list_videos
 from xirl_core.data.manifest import manifest_path, read_manifest
+from xirl_core.encoder_runs import model_checkpoint
 from xirl_core.io import file_sha256
-from xirl_core.pretrain.checkpoints import model_checkpoint
 
 
 def run_metadata(

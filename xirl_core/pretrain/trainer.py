@@ -49,12 +49,14 @@ from typing import Any
 import numpy as np
 import torch
 
+from xirl_core import encoder_runs
 from xirl_core.algos.base import Algorithm
 from xirl_core.config.base import absolute_paths
 from xirl_core.config.pretrain import PretrainConfig
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import make_frame_sampler
 from xirl_core.devices import resolve_device
+from xirl_core.encoder_runs import build_encoder
 from xirl_core.errors import RunError
 from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.folder_lock import folder_lock
@@ -66,7 +68,6 @@ from xirl_core.pretrain.early_stopping import EarlyStopping
 from xirl_core.pretrain.factory import (
     build_algorithm,
     build_augment,
-    build_encoder,
     build_optimizer,
     init_weights_note,
     initialise_encoder,
@@ -147,7 +148,7 @@ def _claimed_folder(
     before anything is written."""
     with folder_lock(run, "pretrain"):
         check_folder(run, config)
-        if ckpt.latest_checkpoint(run) != read:
+        if encoder_runs.latest_checkpoint(run) != read:
             raise RunError(
                 f"another process trained in {run} while this one read its inputs; "
                 "run the command again to resume from its new checkpoint"
@@ -215,7 +216,7 @@ class _Trainer:
         and valid, writing nothing: a corrupt frame fails here, before the folder is
         claimed. Decoding is the slow part, done once, for ``run`` to train on."""
         cfg = self.config
-        self.checkpoint = ckpt.latest_checkpoint(self.run_dir)
+        self.checkpoint = encoder_runs.latest_checkpoint(self.run_dir)
         found = ckpt.newest_readable_checkpoint(self.run_dir, self.device)
         state = None
         if found is not None:
@@ -279,7 +280,8 @@ class _Trainer:
             self.on_note(
                 f"stopped early at iteration {self.iteration}: no lower valid/loss in "
                 f"{self.stopping.patience} evaluations; the run's model is "
-                f"{CHECKPOINT_DIR}/{ckpt.BEST_CHECKPOINT} (iteration {self.stopping.best_iter}, "
+                f"{CHECKPOINT_DIR}/{encoder_runs.BEST_CHECKPOINT} "
+                f"(iteration {self.stopping.best_iter}, "
                 f"valid/loss {self.stopping.best_loss:.4g})"
             )
         self._write_metadata("finished")

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from xirl_core.encoder_runs import load_embedder
 from xirl_core.models.embedder import Embedder
-from xirl_core.pretrain.checkpoints import load_embedder
 from xirl_core.reward.model import RewardModel
 
 

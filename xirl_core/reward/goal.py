@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.algos import ALGORITHMS
 from xirl_core.data import frames as codec
@@ -35,7 +36,6 @@ from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.io import atomic_write_json, file_sha256
 from xirl_core.preprocess import resize_frames
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION
 from xirl_core.reward.model import REWARD_KINDS
 
@@ -65,10 +65,10 @@ def embed_goal(
     records = list_videos(root, "train", embodiments)
     if not records:
         raise DatasetError(f"no training videos of {embodiments} in {root / 'train'}")
-    checkpoint = ckpt.model_checkpoint(run)
+    checkpoint = encoder_runs.model_checkpoint(run)
     if checkpoint is None:
         raise RewardError(f"{run} has no checkpoint yet: train it with `xirl pretrain`")
-    embedder = ckpt.load_embedder(run, device, checkpoint)
+    embedder = encoder_runs.load_embedder(run, device, checkpoint)
     pairs = np.stack([_first_and_last(r, embedder.image_size) for r in records])
     own = kind.embed(run, embedder, pairs, distance, batch_size, force)
     info = {

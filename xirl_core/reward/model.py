@@ -32,11 +32,11 @@ from typing import Any, ClassVar
 import numpy as np
 import torch
 
+from xirl_core import encoder_runs
 from xirl_core.errors import RewardError
 from xirl_core.folder_kinds import PRETRAINING_RUN, refuse_other_kind
 from xirl_core.io import atomic_write_bytes, file_sha256, load_npy, npy_bytes
 from xirl_core.models.embedder import Embedder
-from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.reward.distances import DISTANCES
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE
 
@@ -320,7 +320,7 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
         raise RewardError(f"unreadable reward of {run} ({exc}); {redo}") from exc
     # Loaded before the digest is compared: a checkpoint that does not load is corrupt,
     # and that (not "another checkpoint than the goal's") is what to tell.
-    embedder = ckpt.load_embedder(run, device, checkpoint) if checkpoint.is_file() else None
+    embedder = encoder_runs.load_embedder(run, device, checkpoint) if checkpoint.is_file() else None
     actual = file_sha256(checkpoint) if embedder is not None else "(missing)"
     if embedder is None or actual != expected:
         raise RewardError(

@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from xirl_core.data.video_input import load_video
-from xirl_core.pretrain import load_embedder
+from xirl_core.encoder_runs import load_embedder
 from xirl_core.reward import embed_video
 from xirl_core.viz.reward_plots import (
     check_fps,

@@ -30,9 +30,9 @@ from matplotlib.lines import Line2D  # noqa: E402
 from xirl_core import run_folder as rf  # noqa: E402
 from xirl_core.config.fields import EMBODIMENTS  # noqa: E402
 from xirl_core.data.dataset import VideoRecord, list_videos  # noqa: E402
+from xirl_core.encoder_runs import load_embedder  # noqa: E402
 from xirl_core.errors import DatasetError, XirlError  # noqa: E402
 from xirl_core.folder_kinds import PRETRAINING_RUN  # noqa: E402
-from xirl_core.pretrain import load_embedder  # noqa: E402
 from xirl_core.reward import embed_video  # noqa: E402
 from xirl_core.viz.reward_plots import (  # noqa: E402
     check_figure_path,
