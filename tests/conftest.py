@@ -18,7 +18,7 @@ import torch
 import yaml
 
 from xirl_core.config.rl import RLConfig
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 
 COLOURS = {"longstick": (220, 40, 40), "gripper": (40, 200, 60), "shortstick": (40, 60, 220)}
 

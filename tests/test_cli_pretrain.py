@@ -15,7 +15,7 @@ from xirl_cli.main import app
 from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.config.pretrain import PretrainConfig
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 
 TINY = [*tiny_pretrain_args(16), "--max-iters", "2"]
 

@@ -29,7 +29,7 @@ from xirl_core.data import collect_dataset, list_videos
 from xirl_core.data.seeding import attempt_seeds
 from xirl_core.errors import CollectError
 from xirl_core.rl import make_agent, make_rl_env, train_sac
-from xirl_core.rl.policy_player import load_checkpoint_policy, locate_checkpoint
+from xirl_core.rl.checkpoint_policy import load_checkpoint_policy, locate_checkpoint
 
 FRAME_STACK = 3
 SOLVE_AT = 4  # the step at which SolveOnEvenSeeds solves the task
@@ -50,7 +50,7 @@ def run(tmp_path_factory) -> Path:
 
 
 def agent_of(run: Path):
-    """The run's SAC agent, loaded without policy_player (the reference)."""
+    """The run's SAC agent, loaded without checkpoint_policy (the reference)."""
     config = RLConfig.load_yaml(run / "config.yaml")
     agent = make_agent(config.sac, 16 * FRAME_STACK, 2, torch.device("cpu"))
     state = torch.load(run / "checkpoints" / "latest.pt", weights_only=True)

@@ -16,7 +16,7 @@ from xirl_cli.main import app
 from xirl_core import run_folder as rf
 from xirl_core.config.collect import CollectConfig
 from xirl_core.config.pretrain import PretrainConfig
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 
 COLOURS = {"disc": (60, 140, 60), "box": (160, 90, 30)}
 TINY = [*tiny_pretrain_args(32), "--max-iters", "4"]

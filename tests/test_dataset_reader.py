@@ -10,7 +10,7 @@ import pytest
 
 from xirl_core.config import CollectConfig
 from xirl_core.data import collect_dataset, list_embodiments, list_splits, list_videos
-from xirl_core.data.frames import write_png, write_video
+from xirl_core.data.codec import write_png, write_video
 from xirl_core.errors import DatasetError
 
 

@@ -9,8 +9,7 @@ import pytest
 from conftest import make_dataset
 
 import xirl_core.data.dataset as dataset_mod
-from xirl_core.data import frames as codec
-from xirl_core.data import list_videos
+from xirl_core.data import codec, list_videos
 from xirl_core.data.frame_cache import FrameCache, cache_key
 from xirl_core.errors import DatasetError
 from xirl_core.preprocess import preprocess_frames, resize_frames

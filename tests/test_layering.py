@@ -23,7 +23,7 @@ CORE_FORBIDDEN = {
 }
 # The one import across those lines on purpose: ``collect --policy checkpoint:PATH``
 # records demos with a trained SAC policy, loaded (lazily) from RL.
-ALLOWED = {("xirl_core/data/collect.py", "xirl_core.rl.policy_player")}
+ALLOWED = {("xirl_core/data/collect.py", "xirl_core.rl.checkpoint_policy")}
 
 
 def imported_modules(path: Path) -> set[str]:

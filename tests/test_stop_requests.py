@@ -12,7 +12,7 @@ import torch
 from conftest import tiny_rl_config
 from test_pretrain import tiny_config
 
-from xirl_cli.runs import terminate_as_interrupt
+from xirl_cli.interrupts import terminate_as_interrupt
 from xirl_core import encoder_runs
 from xirl_core.pretrain import pretrain
 from xirl_core.rl import train_sac

@@ -10,8 +10,8 @@ from typer.testing import CliRunner
 from xirl_cli.main import app
 from xirl_core.config import CollectConfig
 from xirl_core.data import collect_dataset
+from xirl_core.data.codec import write_png
 from xirl_core.data.dataset import list_videos
-from xirl_core.data.frames import write_png
 from xirl_core.errors import DatasetError
 from xirl_core.viz.dataset_plots import heatmap_figure, occupancy, plot_dataset_heatmaps
 

@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 
 from xirl_cli.main import app
 from xirl_core.config import PretrainConfig
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 from xirl_core.data.video_input import distinct_labels, load_video
 from xirl_core.errors import DatasetError, XirlError
 from xirl_core.pretrain import write_untrained_run

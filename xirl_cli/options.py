@@ -12,7 +12,7 @@ not take.
 from __future__ import annotations
 
 from enum import Enum
-from pathlib import PurePath
+from pathlib import Path, PurePath
 from typing import Annotated, Any
 
 import typer
@@ -111,3 +111,19 @@ DEVICE_HELP = with_default(
 DeviceOption = Annotated[str, typer.Option("--device", help=DEVICE_HELP)]
 # pretrain and train-rl: None leaves the device to the config's layers (auto by default).
 LayeredDeviceOption = Annotated[str | None, typer.Option("--device", help=DEVICE_HELP)]
+
+# The options every layered-settings command (pretrain, train-rl) takes, declared once.
+ConfigFileOption = Annotated[
+    Path | None, typer.Option("--config", help="A YAML file of settings, on top of the preset.")
+]
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="KEY=VALUE",
+        help="A setting by its dotted key (a.b=1, the value parsed as YAML); repeatable.",
+    ),
+]
+ResumeOption = Annotated[
+    bool, typer.Option("--resume", help="Continue the run in --out from its last checkpoint.")
+]

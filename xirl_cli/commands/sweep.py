@@ -18,8 +18,8 @@ from rich.console import Console
 from rich.table import Table
 
 from xirl_cli.errors import user_errors
+from xirl_cli.interrupts import EXIT_INTERRUPTED, terminate_as_interrupt
 from xirl_cli.progress import RunProgress
-from xirl_cli.runs import EXIT_INTERRUPTED, terminate_as_interrupt
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.sweep.grid import STAGE_NAMES, load_grid
 

@@ -16,16 +16,10 @@ import typer
 from rich.console import Console
 
 from xirl_cli.errors import fail, user_errors
-from xirl_cli.options import LayeredDeviceOption
+from xirl_cli.interrupts import interruptible
+from xirl_cli.options import ConfigFileOption, LayeredDeviceOption, ResumeOption, SetOption
 from xirl_cli.progress import RunProgress
-from xirl_cli.runs import (
-    ConfigFileOption,
-    ResumeOption,
-    SetOption,
-    interruptible,
-    refuse_existing,
-    resume_base,
-)
+from xirl_cli.resume import refuse_existing, resume_base
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import (

@@ -1,7 +1,7 @@
 """Settings of ``xirl collect``: which demos to generate, how, and where to write them.
 
 ``policy`` is a name of ``xmagical.experts.POLICIES`` or ``checkpoint:PATH``, a trained
-SAC policy (``xirl_core.rl.policy_player``). A checkpoint is checked here (the path
+SAC policy (``xirl_core.rl.checkpoint_policy``). A checkpoint is checked here (the path
 exists, is an RL run with a checkpoint) and stored as ``checkpoint:`` + the absolute
 path of its checkpoint file; it collects its run's embodiment only, which is also the
 default of ``embodiments`` then.
@@ -27,7 +27,7 @@ from xirl_core.config.fields import (
 from xmagical import PHYSICS_VERSION
 from xmagical.experts import POLICIES
 
-CHECKPOINT_PREFIX = "checkpoint:"  # see xirl_core.rl.policy_player
+CHECKPOINT_PREFIX = "checkpoint:"  # see xirl_core.rl.checkpoint_policy
 
 
 def is_checkpoint_policy(value: Any) -> bool:
@@ -40,7 +40,7 @@ def locate_policy_checkpoint(value: str):
     PATH is no RL run with a checkpoint."""
     # Imported here: it brings in torch, which the other policies never need.
     from xirl_core.errors import XirlError
-    from xirl_core.rl.policy_player import checkpoint_path, locate_checkpoint
+    from xirl_core.rl.checkpoint_policy import checkpoint_path, locate_checkpoint
 
     try:
         return locate_checkpoint(checkpoint_path(value))

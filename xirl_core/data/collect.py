@@ -8,7 +8,7 @@ in which demos finish, or on interruptions: a rerun keeps the complete demos and
 produces the missing ones.
 
 Policies: ``scripted`` and ``random`` (``xmagical.experts.make_policy``, a fresh one per
-attempt) or ``checkpoint:PATH``, a trained SAC policy (``xirl_core.rl.policy_player``),
+attempt) or ``checkpoint:PATH``, a trained SAC policy (``xirl_core.rl.checkpoint_policy``),
 loaded once per process on its first demo (so worker processes load it themselves).
 Only ``random`` keeps unsolved episodes.
 """
@@ -141,7 +141,7 @@ class DemoGenerator:
             return make_policy(s.policy, embodiment, s.noise)
         if self._checkpoint_policy is None:
             # Imported here: torch is needed by checkpoint policies only.
-            from xirl_core.rl.policy_player import checkpoint_path, load_checkpoint_policy
+            from xirl_core.rl.checkpoint_policy import checkpoint_path, load_checkpoint_policy
 
             self._checkpoint_policy = load_checkpoint_policy(checkpoint_path(s.policy))
         policy = self._checkpoint_policy
@@ -294,7 +294,7 @@ def _check_policy(config: CollectConfig) -> None:
     one that does not fit the embodiment fails up front (workers load their own)."""
     if not is_checkpoint_policy(config.policy):
         return
-    from xirl_core.rl.policy_player import checkpoint_path, load_checkpoint_policy
+    from xirl_core.rl.checkpoint_policy import checkpoint_path, load_checkpoint_policy
 
     policy = load_checkpoint_policy(checkpoint_path(config.policy))
     wrong = [e for e in config.embodiments if e != policy.embodiment]

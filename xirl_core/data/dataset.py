@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 
 from xirl_core.config.fields import SPLITS
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 from xirl_core.data.store import ACTIONS_FILE, REWARDS_FILE, STATES_FILE
 from xirl_core.errors import DatasetError
 from xirl_core.io import load_npy

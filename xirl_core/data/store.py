@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from xirl_core.config.fields import SPLITS
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 from xirl_core.data.rollout import Episode
 from xirl_core.io import atomic_write_json, is_temp_name, temp_sibling
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 from xirl_core.data.store import REWARDS_FILE
 from xirl_core.errors import DatasetError
 from xirl_core.io import load_npy

@@ -28,7 +28,7 @@ import torch
 from xirl_core import encoder_runs
 from xirl_core import run_folder as rf
 from xirl_core.algos import ALGORITHMS
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 from xirl_core.data.dataset import VideoRecord, list_videos
 from xirl_core.data.manifest import read_manifest
 from xirl_core.errors import DatasetError, RewardError

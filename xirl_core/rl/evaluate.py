@@ -23,7 +23,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from xirl_core.data.frames import write_video
+from xirl_core.data.codec import write_video
 from xirl_core.io import is_temp_name, temp_sibling
 
 Policy = Callable[[np.ndarray], np.ndarray]  # observations [N, D] -> actions [N, A]

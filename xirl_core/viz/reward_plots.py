@@ -30,7 +30,7 @@ import torch  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 
 from xirl_core import run_folder as rf  # noqa: E402
-from xirl_core.data import frames as codec  # noqa: E402
+from xirl_core.data import codec  # noqa: E402
 from xirl_core.data.video_input import VideoInput, distinct_labels, load_video  # noqa: E402
 from xirl_core.devices import resolve_device  # noqa: E402
 from xirl_core.errors import RunError, XirlError  # noqa: E402
