@@ -18,7 +18,7 @@ import torch
 import yaml
 
 from xirl_core.config.rl import RLConfig
-from xirl_core.data import frames as codec
+from xirl_core.data import codec
 
 COLOURS = {"longstick": (220, 40, 40), "gripper": (40, 200, 60), "shortstick": (40, 60, 220)}
 
@@ -172,7 +172,7 @@ def xmagical_goal_run(tmp_path_factory) -> Path:
 
     from xirl_cli.main import app
     from xirl_core.config.pretrain import PretrainConfig
-    from xirl_core.train import pretrain
+    from xirl_core.pretrain import pretrain
 
     folder = tmp_path_factory.mktemp("xmagical-run")
     data = folder / "ds"

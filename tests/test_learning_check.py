@@ -13,13 +13,13 @@ from test_pretrain import tiny_config  # noqa: E402 (tests share the tiny config
 from typer.testing import CliRunner
 
 from xirl_cli.main import app
+from xirl_core import encoder_runs
 from xirl_core.algos import ALGORITHMS
 from xirl_core.algos.base import VideoBatch
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
-from xirl_core.train import pretrain
-from xirl_core.train import run_folder as rf
-from xirl_core.train.factory import build_algorithm
-from xirl_core.train.learning_check import (
+from xirl_core.pretrain import pretrain
+from xirl_core.pretrain.factory import build_algorithm
+from xirl_core.pretrain.learning_check import (
     MIN_SPREAD,
     LearningCheck,
     embedding_spread,
@@ -104,7 +104,7 @@ SCRIPTED = {0: 1.0, 3: 0.97, 6: 0.96, 9: 0.5, 12: 0.6, 15: 0.55, 18: 0.4}
 
 @pytest.fixture
 def scripted(monkeypatch):
-    from xirl_core.train.pretrain import _Trainer
+    from xirl_core.pretrain.trainer import _Trainer
 
     monkeypatch.setattr(
         _Trainer,
@@ -121,7 +121,7 @@ def test_early_stopping_never_keeps_an_evaluation_that_is_not_learning(
         tiny_dataset, max_iters=18, early_stopping_patience=2, learning_check_after=3
     )
     run = pretrain(config, tmp_path / "run", on_note=notes.append)
-    best = torch.load(rf.best_checkpoint(run), weights_only=True)
+    best = torch.load(encoder_runs.best_checkpoint(run), weights_only=True)
     assert best["iteration"] == 9  # 6 had a lower loss than 3 and 0, but learned nothing
     warnings = [n for n in notes if n.startswith("warning:")]
     assert len(warnings) == 1 and "not learning at iteration 3" in warnings[0]
