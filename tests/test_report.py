@@ -219,7 +219,7 @@ def test_report_of_encoders_only_gives_their_tau_and_finish_margins(sweep_dir, t
     written = write_report(sweep_dir, tmp_path / "r")
     assert [p.name for p in written] == ["encoders.md", "encoders.csv"]
     markdown = (tmp_path / "r" / "encoders.md").read_text()
-    assert "| tcc | longstick | 0.800 | **+0.100** | -0.050 | - |" in markdown
+    assert "| tcc | longstick | 0.800 | **+0.100** | -0.050 | - |" in markdown  # no scenes
     assert (
         "| tcc | gripper | 0.500 | +0.100 | **-0.050** | +0.020 | 3 in, robot aside vs 2 in, "
         "robot parked" in markdown
@@ -227,3 +227,17 @@ def test_report_of_encoders_only_gives_their_tau_and_finish_margins(sweep_dir, t
     with open(tmp_path / "r" / "encoders.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 4 and {r["finish_margin"] for r in rows} == {"0.1000", "-0.0500"}
+
+
+def test_the_optimum_margin_of_an_older_report_comes_from_its_scenes():
+    from xirl_core.sweep.report import _optimum_margin
+
+    scenes = [
+        {"finished": True, "reward": -0.3},
+        {"finished": True, "reward": -0.1},
+        {"finished": False, "reward": -0.15},
+        {"finished": False, "reward": -0.5},
+    ]
+    assert _optimum_margin({"scenes": scenes}) == pytest.approx(0.05)
+    assert _optimum_margin({"optimum_margin": 0.2, "scenes": scenes}) == 0.2
+    assert _optimum_margin({"scenes": []}) is None

@@ -198,7 +198,7 @@ def encoder_rows(plan: Plan) -> list[EncoderRow]:
         entry = (report.get("embodiments") or {}).get(holdout) or {}
         tau = (entry.get("cross") or {}).get("kendall_tau")
         scenes = report.get("scenes") or {}
-        optimum = (scenes.get(holdout) or {}).get("optimum_margin")  # newer reports only
+        optimum = _optimum_margin(scenes.get(holdout) or {})
         out.append(
             EncoderRow(
                 label,
@@ -213,6 +213,17 @@ def encoder_rows(plan: Plan) -> list[EncoderRow]:
             )
         )
     return out
+
+
+def _optimum_margin(entry: dict[str, Any]) -> float | None:
+    """The optimum margin of one body's scene check; computed from its scenes' rewards
+    for reports written before it was stored."""
+    if "optimum_margin" in entry:
+        return entry["optimum_margin"]
+    scenes = entry.get("scenes") or []
+    done = [s["reward"] for s in scenes if s.get("finished")]
+    undone = [s["reward"] for s in scenes if not s.get("finished")]
+    return max(done) - max(undone) if done and undone else None
 
 
 def encoders_markdown(rows: Sequence[EncoderRow], name: str) -> str:
