@@ -1,5 +1,5 @@
 # The two levers that raised held-out mediumstick's cross-body tau most (112 px input,
-# padded short videos), together, and with 6000 iterations; up to the scene check.
+# padded short videos), together; up to the scene check.
 #
 #   xirl sweep experiments/grids/levers-combo.yaml -o sweeps/levers-combo --jobs 2
 setting: cross
