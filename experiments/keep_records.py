@@ -8,11 +8,11 @@ checkpoints, replay buffers, videos or frames). Of an RL run's ``metrics.jsonl``
 the evaluation lines only (those with an ``eval/`` key: ``eval/success`` against
 ``step``, and ``wall_time``), the lines the reports and figures read; the ``train/``
 line logged every 1000 steps is left out (it made a 500k-step run's file 235 kB, its
-evaluations 14 kB). ``rl_cross_embodiment.py --report --out DEST`` and ``xirl report
+evaluations 14 kB). ``rl_cross_embodiment.py DEST --embodiment EMB`` and ``xirl report
 DEST`` then work from the copy as from the original.
 
-    python experiments/keep_records.py runs/rl-science records/rl-science
     python experiments/keep_records.py sweeps/cpu-full records/cpu-full --done-only
+    python experiments/keep_records.py runs/NAME records/NAME    # plain run folders
 
 ``--done-only`` (a sweep folder only) leaves out the records of cells that are not done
 yet: a live sweep's RL run copied half way would draw as a short curve among whole ones
@@ -31,8 +31,10 @@ import argparse
 import json
 from pathlib import Path
 
+from xirl_core.errors import XirlError
 from xirl_core.io import atomic_write_bytes
 from xirl_core.sweep.cells import read_record
+from xirl_core.sweep.plan import Cell, read_plan
 
 RECORD_SUFFIXES = frozenset({".json", ".jsonl", ".yaml", ".md", ".csv"})
 # checkpoints, videos and logs of runs; a dataset's split folders (a sweep's collect
@@ -80,21 +82,18 @@ def left_as_kept(sweep: Path, dest: Path) -> list[Path]:
     those of its cells without a done record (running, interrupted, failed or not
     started) and of the cells sharing a folder with one (a pretraining's, which its
     embed-goal cell writes the reward files into), so that a record is kept with its
-    folder whole; and those of the cells ``dest`` already holds as done."""
-    plan = sweep / "sweep.json"
-    try:
-        cells = json.loads(plan.read_text(encoding="utf-8"))["cells"]
-    except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
-        raise ValueError(f"{sweep} is not a sweep folder (no readable {plan.name})") from exc
+    folder whole; and those of the cells ``dest`` already holds as done. An XirlError
+    if ``sweep`` holds no plan (``read_plan``)."""
+    cells = read_plan(sweep).cells
 
-    def done(root: Path, cell: dict) -> bool:
-        return (read_record(root / "cells" / f"{cell['id']}.json") or {}).get("status") == "done"
+    def done(root: Path, cell: Cell) -> bool:
+        return (read_record(root / cell.record) or {}).get("status") == "done"
 
-    open_folders = {cell["path"] for cell in cells if not done(sweep, cell)}
+    open_folders = {cell.path for cell in cells if not done(sweep, cell)}
     left = []
     for cell in cells:
-        if cell["path"] in open_folders or done(dest, cell):
-            left += [Path(cell["path"]), Path("cells") / f"{cell['id']}.json"]
+        if cell.path in open_folders or done(dest, cell):
+            left += [Path(cell.path), Path(cell.record)]
     return left
 
 
@@ -132,7 +131,7 @@ def main() -> None:
         parser.error(f"{args.source} is not a folder")
     try:
         copied = keep_records(args.source, args.dest, args.done_only)
-    except ValueError as exc:
+    except XirlError as exc:
         parser.error(str(exc))
     total = sum((args.dest / rel).stat().st_size for rel in copied)
     print(f"copied {len(copied)} record files ({total / 1024:.0f} kB) to {args.dest}")

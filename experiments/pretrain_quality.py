@@ -1,16 +1,15 @@
-"""Does `xirl pretrain --preset cpu` learn a cross-body progress embedding?
+"""The table of docs/pretrain.md's "Quality" from records/quality.
 
-For each held-out embodiment: pretrain with the cpu preset on the other three, and
-write the untrained control (same encoder, same seed, no training); both are scored on
-the held-out embodiment's valid videos by Kendall's tau (stride 3) (a) among
-themselves and (b) against the training embodiments' valid videos (the trainer's own
-``valid/tau/{emb}`` and ``valid/tau_cross/{emb}`` records, with 20 videos per
-embodiment). ``--fp32`` adds an fp32 run of one holdout, to compare with bf16.
+The runs were made before ``xirl sweep`` (``experiments/grids/quality.yaml`` runs them
+now; ``xirl report`` reads that sweep): plain `xirl pretrain` run folders, per held-out
+embodiment ``tcc-holdout-{emb}`` (the cpu preset on the other three),
+``untrained-holdout-{emb}`` (its control: the same encoder and seed, never trained)
+and ``tcc-holdout-{emb}-fp32``. This prints, per held-out embodiment, the finished
+runs' last Kendall's tau of its valid videos among themselves and against the
+training embodiments' (the trainer's ``valid/tau/{emb}`` and ``valid/tau_cross/{emb}``),
+and writes the figures to ROOT/quality.json:
 
-    python experiments/pretrain_quality.py --data data/xm96 --holdouts gripper,shortstick
-    python experiments/pretrain_quality.py --report          # table of what has finished
-
-Every run resumes from its checkpoint, so the same command continues after a crash.
+    python experiments/pretrain_quality.py records/quality
 """
 
 from __future__ import annotations
@@ -21,40 +20,10 @@ from pathlib import Path
 
 import xmagical
 from xirl_core import run_folder as rf
-from xirl_core.config.layers import resolve_layers
-from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.io import atomic_write_bytes
-from xirl_core.pretrain import pretrain, write_untrained_run
 
 EMBODIMENTS = xmagical.EMBODIMENT_NAMES
-EVAL_VIDEOS = 20
-
-
-def config_for(data: Path, holdout: str, threads: int, precision: str) -> PretrainConfig:
-    return resolve_layers(
-        PretrainConfig,
-        pretrain_preset("cpu"),
-        {
-            "data": {"root": str(data), "holdout": holdout},
-            "train": {"num_threads": threads, "eval_videos": EVAL_VIDEOS, "precision": precision},
-        },
-    )
-
-
-def run_one(root: Path, data: Path, holdout: str, threads: int, precision: str) -> None:
-    config = config_for(data, holdout, threads, precision)
-    name = f"tcc-holdout-{holdout}" + ("-fp32" if precision == "fp32" else "")
-    print(f"== {name}", flush=True)
-    pretrain(config, root / name, on_log=_print_eval, on_note=print)
-    if precision != "fp32" and not (root / f"untrained-holdout-{holdout}").is_dir():
-        write_untrained_run(config, root / f"untrained-holdout-{holdout}")
-
-
-def _print_eval(record: dict) -> None:
-    if any(k.startswith("valid/tau") for k in record):
-        taus = {k.split("/", 1)[1]: round(v, 3) for k, v in record.items() if "tau" in k}
-        print(record["iter"], taus, flush=True)
 
 
 def held_out_figures(run: Path) -> dict | None:
@@ -105,24 +74,18 @@ def report(root: Path) -> str:
                 f"\n{run.name}: tau within {figures['tau']:.3f}, cross-body "
                 f"{figures['tau_cross']:.3f} ({figures['minutes']:.1f} min)"
             )
+    # indent 1, unsorted: the format of the quality.json kept in records/quality
     atomic_write_bytes(root / "quality.json", json.dumps(results, indent=1).encode())
     return "\n".join(lines)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--data", type=Path, default=Path("data/xm96"))
-    parser.add_argument("--out", type=Path, default=Path("runs/quality"))
-    parser.add_argument("--holdouts", default=",".join(EMBODIMENTS))
-    parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--fp32", action="store_true", help="fp32 runs of --holdouts instead.")
-    parser.add_argument("--report", action="store_true")
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("root", type=Path, help="The run folders (records/quality).")
     args = parser.parse_args()
-    if not args.report:
-        for hold in args.holdouts.split(","):
-            precision = "fp32" if args.fp32 else "auto"
-            run_one(args.out, args.data, hold, args.threads, precision)
-    print(report(args.out))
+    if not args.root.is_dir():
+        parser.error(f"{args.root} is not a folder")
+    print(report(args.root))
 
 
 if __name__ == "__main__":

@@ -3,13 +3,15 @@ are the figures in docs/results.md, so their arithmetic is tested here."""
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import json
+import shutil
 import sys
 from pathlib import Path
 
 import pytest
+
+from xirl_core.errors import XirlError
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 
@@ -27,6 +29,14 @@ def write_lines(path: Path, records: list[dict]) -> None:
     path.write_text("".join(json.dumps(r) + "\n" for r in records))
 
 
+def write_plan(sweep: Path, cells: list[dict], **extra) -> None:
+    """A sweep.json of these cells (id and path; the stage, name and config a plan
+    holds are made up: keep_records reads none of them)."""
+    full = [{"stage": "train-rl", "name": Path(c["path"]).name, "config": {}, **c} for c in cells]
+    plan = {"format": 1, "grid": {}, "cells": full, **extra}
+    (sweep / "sweep.json").write_text(json.dumps(plan))
+
+
 def test_rl_report_means_over_seeds_and_steps_to_threshold(tmp_path):
     rl = load("rl_cross_embodiment")
     for seed, values in enumerate([[0.2, 0.9, 1.0], [0.4, 0.7, 0.8]]):
@@ -35,8 +45,7 @@ def test_rl_report_means_over_seeds_and_steps_to_threshold(tmp_path):
     write_lines(
         tmp_path / "env-longstick-s0" / "metrics.jsonl", [{"step": 5000, "eval/success": 0.1}]
     )
-    args = argparse.Namespace(out=tmp_path, embodiment="longstick")
-    table = rl.report(args)
+    table = rl.report(tmp_path, "longstick")
     tcc = next(line for line in table.splitlines() if line.startswith("| tcc"))
     assert tcc == "| tcc | 2 | 15,000 | 0.90 +- 0.10 | 0.90 | 10,000 |"
     assert "| untrained | 0 | | not run | | |" in table
@@ -50,30 +59,9 @@ def test_rl_report_aligns_seeds_evaluated_at_different_cadences(tmp_path):
     for seed, evals in enumerate([every_5k, every_10k]):
         rows = [{"step": s, "eval/success": v} for s, v in evals]
         write_lines(tmp_path / f"env-longstick-s{seed}" / "metrics.jsonl", rows)
-    table = rl.report(argparse.Namespace(out=tmp_path, embodiment="longstick"))
+    table = rl.report(tmp_path, "longstick")
     env = next(line for line in table.splitlines() if line.startswith("| env"))
     assert env == "| env | 2 | 20,000 | 0.90 +- 0.00 | 0.90 | 20,000 |"  # means at 10k, 20k
-
-
-def test_rl_commands_resume_an_existing_run(tmp_path):
-    rl = load("rl_cross_embodiment")
-    args = argparse.Namespace(embodiment="mediumstick", steps=1000, pretrained=Path("pre"))
-    fresh = rl.command(args, "untrained", 2, tmp_path / "a")
-    assert fresh[-4:] == ["--reward", "tcc", "--pretrained", "pre/untrained-holdout-mediumstick"]
-    (tmp_path / "b").mkdir()
-    (tmp_path / "b" / "config.yaml").write_text("embodiment: mediumstick\n")
-    assert rl.command(args, "env", 0, tmp_path / "b")[1:4] == ["train-rl", "--resume", "--out"]
-    both = rl.command(args, "tcc_env", 0, tmp_path / "c")
-    assert both[-6:] == [
-        "--reward",
-        "tcc",
-        "--pretrained",
-        "pre/tcc-holdout-mediumstick",
-        "--env-reward-weight",
-        "1.0",
-    ]
-    same = rl.command(args, "tcc_same", 1, tmp_path / "d")
-    assert same[-2:] == ["--pretrained", "pre/tcc-same-mediumstick"]
 
 
 @pytest.mark.parametrize("finished", [True, False])
@@ -92,31 +80,6 @@ def test_quality_report_reads_the_held_out_figures(tmp_path, finished):
         assert row == "| gripper | 0.900 / 0.300 | 0.850 / 0.250 | +0.600 | 3000 | 10.0 |"
     else:
         assert row == "| gripper | not run | not run | | | |"
-
-
-def test_reward_scenes_place_what_their_names_say():
-    scenes = load("reward_scenes")
-    expected = [int(name.split(" in")[0].split()[-1]) for name in scenes.SCENES]
-    assert expected == [0, 2, 2, 2, 2, 3, 3]
-    for body in scenes.EMBODIMENTS:
-        frames, scores = scenes.render_scenes(body, 32)
-        assert [round(3 * s) for s in scores] == expected, body
-        assert [f.shape for f in frames] == [(32, 32, 3)] * len(expected)
-        assert len({f.tobytes() for f in frames}) == len(expected)  # no two scenes alike
-    table = scenes.scene_table({"gripper": [-0.5] * 7}, {"gripper": [2 / 3] * 7})
-    assert table.splitlines()[2] == "| start: 0 in | -0.50 (2/3) |"
-    side = scenes.compare_table(
-        "longstick", {"tcc": [-1.0] + [0.0] * 6, "tcn": [-0.25] * 7}, [0.0] + [1.0] * 6
-    )
-    assert side.splitlines()[0] == "| longstick: scene (blocks in) | tcc | tcn |"
-    assert side.splitlines()[2] == "| start: 0 in (0/3) | -1.00 | -0.25 |"
-    assert side.splitlines()[3] == "| 2 in, robot below them (3/3) | +0.00 | -0.25 |"
-    assert scenes.run_label(Path("sweeps/x/pretrain/tcn-holdout-longstick-9dd2cddd")) == (
-        "tcn-holdout-longstick"
-    )
-    assert scenes.run_label(Path("runs/quality/tcc-holdout-mediumstick")) == (
-        "tcc-holdout-mediumstick"
-    )
 
 
 def test_rl_per_seed_table_shows_each_run_at_even_steps_and_its_minutes(tmp_path):
@@ -158,7 +121,7 @@ def test_keep_records_copies_the_text_records_only_and_the_report_reads_the_copy
     assert keep.keep_records(src, dest) == [Path("tcc-longstick-s0/metrics.jsonl")]
     kept = (dest / "tcc-longstick-s0" / "metrics.jsonl").read_text().splitlines()
     assert [json.loads(line) for line in kept] == [*evals, more]
-    table = rl.report(argparse.Namespace(out=dest, embodiment="longstick"))
+    table = rl.report(dest, "longstick")
     assert "| tcc" in table and "15,000" in table
 
 
@@ -182,7 +145,7 @@ def test_keep_records_done_only_leaves_out_the_cells_of_a_sweep_not_done_yet(tmp
              {"id": "b" * 64, "path": "rl/env-gripper-s1-bbbbbbbb"},
              {"id": "c" * 64, "path": "rl/env-gripper-s2-cccccccc"}]  # fmt: skip
     (src / "cells").mkdir(parents=True)
-    (src / "sweep.json").write_text(json.dumps({"format": 1, "cells": cells}))
+    write_plan(src, cells)
     (src / "cells" / f"{'a' * 64}.json").write_text(json.dumps({"status": "done"}))
     (src / "cells" / f"{'c' * 64}.json").write_text(json.dumps({"status": "failed"}))
     for cell in cells:
@@ -194,7 +157,7 @@ def test_keep_records_done_only_leaves_out_the_cells_of_a_sweep_not_done_yet(tmp
     ]
     assert len(keep.keep_records(src, tmp_path / "all")) == 6  # + the other two, c's record
     (src / "sweep.json").unlink()
-    with pytest.raises(ValueError, match="not a sweep folder"):
+    with pytest.raises(XirlError, match="not a sweep folder"):
         keep.keep_records(src, dest, done_only=True)
 
 
@@ -205,7 +168,7 @@ def test_keep_records_done_only_keeps_the_first_records_of_a_cell_done_twice(tmp
     folder = "pretrain/tcn-holdout-gripper-pppppppp"
     cells = [{"id": pretrain, "path": folder}, {"id": embed, "path": folder}]
     (src / "cells").mkdir(parents=True)
-    (src / "sweep.json").write_text(json.dumps({"format": 1, "cells": cells}))
+    write_plan(src, cells)
 
     def finish(cell: str, run: int, loss: float) -> None:
         (src / "cells" / f"{cell}.json").write_text(json.dumps({"status": "done", "run": run}))
@@ -218,9 +181,25 @@ def test_keep_records_done_only_keeps_the_first_records_of_a_cell_done_twice(tmp
     assert len(keep.keep_records(src, dest, done_only=True)) == 3  # 2 records, metrics
     finish(pretrain, 2, 0.6)  # a new checkout: both run again
     finish(embed, 2, 0.6)
-    (src / "sweep.json").write_text(json.dumps({"format": 1, "cells": cells, "new": 1}))
+    write_plan(src, cells, new=1)
     assert keep.keep_records(src, dest, done_only=True) == [Path("sweep.json")]
     assert json.loads((dest / folder / "metrics.jsonl").read_text())["train/loss"] == 0.5
     assert json.loads((dest / "cells" / f"{pretrain}.json").read_text())["run"] == 1
     assert len(keep.keep_records(src, dest)) == 3  # without --done-only: replaced
     assert json.loads((dest / folder / "metrics.jsonl").read_text())["train/loss"] == 0.6
+
+
+def test_the_reports_read_the_kept_records_as_docs_results_quotes_them(tmp_path):
+    """records/ is the only copy of these runs: the reports still read it (into a copy,
+    as each writes its figure or JSON beside the runs)."""
+    records = Path(__file__).resolve().parents[1] / "records"
+    shutil.copytree(records / "rl-science", tmp_path / "rl-science")
+    table = load("rl_cross_embodiment").report(tmp_path / "rl-science", "mediumstick")
+    assert "| tcc | 3 | 250,000 | 0.55 +- 0.05 | 0.57 | not reached |" in table
+    assert "| tcc_same | 3 | 250,000 | 0.44 +- 0.07 | 0.48 | not reached |" in table
+    assert "| untrained-mediumstick-s0 | 0.00 0.00 0.00" in table
+    shutil.copytree(records / "quality", tmp_path / "quality")
+    table = load("pretrain_quality").report(tmp_path / "quality")
+    assert "| mediumstick | 0.884 / 0.331 | 0.885 / 0.274 | +0.611 | 3000 | 9.6 |" in table
+    kept = (records / "quality" / "quality.json").read_bytes()
+    assert (tmp_path / "quality" / "quality.json").read_bytes() == kept
