@@ -125,7 +125,7 @@ def test_every_preset_validates_and_round_trips(name, preset):
 
 
 def test_preset_values_per_algorithm():
-    """The reference's values (paper) and our cpu choices, as docs/pretrain.md lists them."""
+    """The reference's values (paper) and our cpu choices, as in docs/design/baselines.md."""
 
     def get(preset: str, name: str) -> PretrainConfig:
         return resolve_layers(PretrainConfig, pretrain_preset(preset, name))

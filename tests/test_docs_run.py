@@ -49,6 +49,7 @@ PAGES = (
     "docs/guide/eval-alignment.md",
     "docs/guide/train-rl.md",
     "docs/guide/visualize.md",
+    "docs/guide/sweep.md",
     "docs/guide/own-videos.md",
     "docs/guide/architecture.md",
     "docs/guide/reproduce-paper.md",

@@ -1,4 +1,4 @@
-"""``xirl collect``: generate an X-MAGICAL demo dataset (see docs/dataset.md)."""
+"""``xirl collect``: generate an X-MAGICAL demo dataset (see docs/guide/collect.md)."""
 
 from __future__ import annotations
 
@@ -88,7 +88,7 @@ def collect(
     workers: Annotated[int | None, field_option(C, "workers")] = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help=C.field_help("overwrite"))] = False,
 ) -> None:
-    """Collect demos of each embodiment into a dataset folder (resumable; see docs/dataset.md).
+    """Collect demos of each embodiment into a dataset folder (resumable; docs/guide/collect.md).
 
     Resumes by itself: the same command again keeps the complete demos and makes the
     missing ones (there is no --resume); other settings on the same --out are refused

@@ -1,4 +1,4 @@
-"""``xirl pretrain``: learn an image encoder from demo videos (see docs/pretrain.md).
+"""``xirl pretrain``: learn an image encoder from demo videos (see docs/guide/pretrain.md).
 
 Settings come in layers, later ones winning: the preset (``paper`` with a CUDA GPU,
 ``cpu`` without), ``--config FILE.yaml``, the shorthand flags, then each ``--set
@@ -36,7 +36,9 @@ def preset_iterations() -> str:
     """The default of --max-iters, each preset's (the algorithms' own are in the docs)."""
     cpu = TrainConfig.model_fields["max_iters"].default
     paper = PRETRAIN_PRESETS["paper"]["train"]["max_iters"]
-    return f"the preset's: cpu {cpu}, paper {paper}; some algorithms differ, docs/pretrain.md"
+    return (
+        f"the preset's: cpu {cpu}, paper {paper}; some algorithms differ, docs/design/baselines.md"
+    )
 
 
 def default_out(config: PretrainConfig) -> Path:
@@ -133,7 +135,7 @@ def pretrain(
         str | None,
         typer.Option(
             help="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
-            "imagenet or simclr (the paper's baselines; docs/pretrain.md) (default: tcc)."
+            "imagenet or simclr (the paper's baselines; docs/design/baselines.md) (default: tcc)."
         ),
     ] = None,
     out: Annotated[

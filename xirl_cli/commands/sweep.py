@@ -1,4 +1,4 @@
-"""``xirl sweep GRID.yaml``: run a grid of experiments, each cell once (docs/sweep.md).
+"""``xirl sweep GRID.yaml``: run a grid of experiments, each cell once (docs/guide/sweep.md).
 
 The grid names the axes (algorithms, embodiments, seeds, presets, variants) and the
 stages; every cell gets a stable ID from its resolved config, so a rerun skips what is

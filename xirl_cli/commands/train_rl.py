@@ -1,4 +1,4 @@
-"""``xirl train-rl``: SAC on one embodiment with the env's or a learned reward (docs/rl.md).
+"""``xirl train-rl``: SAC on one body with the env's or a learned reward (docs/guide/train-rl.md).
 
 Settings are layered as in ``xirl pretrain``: the preset (``paper`` with a CUDA GPU,
 ``cpu`` without; paper also sets the paper's steps for the embodiment), ``--config

@@ -26,7 +26,7 @@ class TCCLossConfig(LossConfig):
     )
     # 0.1, not the reference's 1.0: measured on a 3 x 27-video 64 px dataset, the small
     # CNN at 1.0 stays at the trivial loss (~1/12) for 300 iterations whatever the lr
-    # (1e-4, 1e-3); at 0.1 valid/loss falls from 0.083 to 0.009 (docs/pretrain.md).
+    # (1e-4, 1e-3); at 0.1 valid/loss falls from 0.083 to 0.009 (docs/design/presets.md).
     temperature: float = Field(
         0.1, gt=0.0, description="Softmax temperature (reference: 1.0, paper text: 0.1)."
     )

@@ -5,7 +5,7 @@ many per batch), ``model`` (the encoder), ``optim``, ``loss``, ``augment`` and
 ``train`` (iterations, seed, device, logging). The model's defaults are the ``cpu``
 preset of TCC (a small CNN at 64 px, chosen by measurement on a 2-core CPU); ``paper``
 is a layer of the reference implementation's values over them (``PRETRAIN_PRESETS``;
-docs/pretrain.md lists the paper's text beside them), and each algorithm adds its own
+docs/design/presets.md lists the paper's text beside them), and each algorithm adds its own
 layer on top (``pretrain_preset``).
 
 ``loss`` holds the chosen algorithm's own settings: each algorithm declares a
@@ -159,7 +159,7 @@ class ModelConfig(XirlConfig):
     )
     # "auto", not a fixed 4: the small CNN's embedding spread at initialisation is set by
     # the size of the map it pools, and too small a spread keeps TCC at its trivial loss
-    # (docs/pretrain.md, "A run that learns nothing").
+    # (docs/design/presets.md, "A run that learns nothing").
     depth: int | Literal["auto"] | None = Field(
         "auto",
         description="Stride-2 blocks of small_cnn or stages of resnet18 (1-4); auto: for "
@@ -211,7 +211,7 @@ class OptimConfig(XirlConfig):
     lr: float = Field(1e-4, gt=0.0, description="Learning rate (reference: 1e-5 for ResNet-18).")
     # 0, not the reference's 1e-4, for a small CNN from scratch: Adam's L2 term outweighs
     # the loss's gradient while the embeddings start close together, and then shrinks the
-    # encoder to a point (docs/pretrain.md, "A run that learns nothing").
+    # encoder to a point (docs/design/presets.md, "A run that learns nothing").
     weight_decay: float = Field(
         0.0, ge=0.0, description="Adam's weight decay (reference: 1e-4; cpu preset: 0)."
     )
@@ -436,7 +436,7 @@ class PretrainConfig(XirlConfig):
 # The loss settings are the algorithm's own (``Algorithm.presets``).
 PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
     # The reference implementation's values; the paper's text differs on several
-    # (docs/design/method.md, "The paper preset"; docs/pretrain.md lists both).
+    # (docs/design/method.md, "The paper preset"; docs/design/presets.md lists both).
     "paper": {
         "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
         "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
@@ -444,7 +444,8 @@ PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
         "augment": {"crop": {"scale": [0.8, 1.0]}},
         "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
     },
-    # Chosen by measurement on a 2-core CPU (docs/pretrain.md, "The cpu preset").
+    # Chosen by measurement on a 2-core CPU (docs/design/presets.md, "Why the cpu preset
+    # is what it is").
     "cpu": {},
 }
 
@@ -454,7 +455,7 @@ def small_cnn_depth(image_size: int, final_map: int = 4) -> int:
     px. The small CNN averages its last map into the features, and the more positions
     of flat floor it averages the less its frames differ: at a fixed depth of 4, the
     initial within-video squared distance (per dimension) falls from 5.9e-3 at 64 px to
-    2.7e-3 at 96 and 1.5e-3 at 128 (docs/pretrain.md)."""
+    2.7e-3 at 96 and 1.5e-3 at 128 (docs/design/presets.md)."""
     depth, side = 0, image_size
     while side > final_map:
         side, depth = -(-side // 2), depth + 1  # a 3x3, stride-2, padding-1 conv: ceil

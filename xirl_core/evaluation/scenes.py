@@ -8,7 +8,7 @@ fetching the third, ...) and every way to have all three in (the robot in the go
 zone, below them, aside), renders each scene as the demos were rendered, and scores
 it with the reward. Its figure is the **finish margin**: the reward of the worst
 finished scene minus that of the best unfinished one. Positive means the reward's
-optimum is the task (docs/reward.md, "Scenes").
+optimum is the task (docs/design/reward.md, "Scenes").
 
 Every scene comes in its mirror image too (x -> -x), so a reward biased to one side
 cannot hide. A scene whose robot cannot be placed without touching a block or a wall

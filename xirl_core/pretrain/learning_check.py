@@ -1,7 +1,7 @@
 """Is a pretraining run learning? The two signs that it is not, and the verdict over a run.
 
 A run can finish its iterations having learned nothing: every frame embedded to about
-one point (docs/pretrain.md, "A run that learns nothing"). Its figures then say so in
+one point (docs/design/presets.md, "A run that learns nothing"). Its figures then say so in
 one of two ways, each cheap to measure at an evaluation (``xirl_core.pretrain.validation``):
 
 - ``valid/loss`` is still within ``TRIVIAL_TOLERANCE`` of ``valid/trivial_loss``, the
@@ -62,7 +62,7 @@ def warning_line(iteration: int, reason: str) -> str:
     """The warning of a run found not learning at ``iteration`` (also its summary's)."""
     return (
         f"warning: the encoder is not learning at iteration {iteration}: {reason}; its "
-        "reward would be noise (docs/pretrain.md, 'A run that learns nothing')"
+        "reward would be noise (docs/guide/pretrain.md, 'When the encoder learns nothing')"
     )
 
 

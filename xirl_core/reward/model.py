@@ -18,7 +18,7 @@ still the one it was made from, and builds the kind's model. Each kind also make
 files (``RewardKind.embed``), says in one line what it wrote (``summary``) and refuses
 a reward it cannot be (``RewardKind.check``, run by ``check_reward`` before any work):
 a distance to the goal of an encoder that maps every frame to one point (a collapsed
-embedding, docs/pretrain.md) is rounding noise times a huge scale.
+embedding, docs/design/presets.md) is rounding noise times a huge scale.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ RenderSize = int | tuple[int, int] | None
 
 # The mean first-frame distance to the goal, as a share of the goal's norm, below which
 # a distance-to-goal reward is refused: a trained encoder separates them by about its
-# own scale, a collapsed one by float rounding (docs/reward.md has measured values).
+# own scale, a collapsed one by float rounding (docs/design/reward.md has measured values).
 MIN_SEPARATION = 1e-3
 
 
@@ -269,8 +269,8 @@ def no_separation_message(run: Path, mean_distance: float, separation: float) ->
         f"{run}'s encoder does not separate first from last frames (mean first-frame "
         f"distance to the goal {mean_distance:.3g}, {separation:.2g} of the goal "
         "embedding's norm): it learned nothing (its embedding collapsed to a point), so "
-        "its reward is noise; pretrain it again (docs/pretrain.md, 'A run that learns "
-        f"nothing'), or use it anyway with `xirl embed-goal --force {run}`"
+        "its reward is noise; pretrain it again (docs/guide/pretrain.md, 'When the "
+        f"encoder learns nothing'), or use it anyway with `xirl embed-goal --force {run}`"
     )
 
 
