@@ -1,4 +1,4 @@
-"""The table of docs/pretrain.md's "Quality" from records/quality.
+"""The table of docs/design/presets.md's "Quality" from records/quality.
 
 The runs were made before ``xirl sweep`` (``experiments/grids/quality.yaml`` runs them
 now; ``xirl report`` reads that sweep): plain `xirl pretrain` run folders, per held-out
