@@ -48,11 +48,11 @@ def test_collect_mp4_and_overwrite(tmp_path):
 @pytest.mark.parametrize(
     ("args", "needles"),
     [
-        (["--embodiments", "longstick,wheel"], ["--embodiments", "'wheel'", "allowed: gripper"]),
+        (["--embodiments", "longstick,wheel"], ["--embodiments", "'wheel'", "known: gripper"]),
         (["--num-demos", "-2"], ["--num-demos", "-2", "greater than or equal to 1"]),
         (["--num-demos", "0"], ["--num-demos", "0", "greater than or equal to 1"]),
         (["--valid-fraction", "1.5"], ["--valid-fraction", "1.5", "less than 1"]),
-        (["--variant", "TestWind"], ["--variant", "TestWind", "allowed: Demo"]),
+        (["--variant", "TestWind"], ["--variant", "TestWind", "known: Demo"]),
         (["--view", "top"], ["--view", "'top'", "'allo' or 'ego'"]),
         (["--out", "{file}/ds"], ["cannot write", "{file}"]),
         (["--image-size", "48"], ["settings", "image_size: 32 -> 48"]),

@@ -109,7 +109,7 @@ def test_resume_continues_to_more_steps(tmp_path):
         (["--reward", "foo"], "unknown reward 'foo'; known: env, debris_height, tcc"),
         (["--reward", "env", "--pretrained", "x"], "--pretrained is for learned rewards"),
         (["--set", "sac.lr=-1"], "invalid sac.lr -1: Input should be greater than 0"),
-        (["--preset", "gpu"], "unknown preset 'gpu'; allowed: cpu, paper"),
+        (["--preset", "gpu"], "unknown preset 'gpu'; known: cpu, paper"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, args, message):

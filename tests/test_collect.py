@@ -365,12 +365,12 @@ def test_config_yaml_round_trip(tmp_path):
 @pytest.mark.parametrize(
     ("key", "value", "allowed"),
     [
-        ("embodiments", "gripper,wheel", "allowed: gripper, shortstick"),
+        ("embodiments", "gripper,wheel", "known: gripper, shortstick"),
         ("num_demos", 0, "greater than or equal to 1"),
         ("valid_fraction", 1.0, "less than 1"),
-        ("variant", "TestWind", "allowed: Demo, TestLayout"),
+        ("variant", "TestWind", "known: Demo, TestLayout"),
         ("view", "top", "'allo' or 'ego'"),
-        ("policy", "oracle", "allowed: scripted, random"),
+        ("policy", "oracle", "known: scripted, random"),
         ("format", "gif", "'png' or 'mp4'"),
         ("image_size", 8, "greater than or equal to 16"),
     ],

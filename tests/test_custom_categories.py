@@ -165,5 +165,5 @@ def test_a_name_that_cannot_be_a_folder_is_refused(bad):
 
 
 def test_xmagical_only_settings_stay_strict():
-    with pytest.raises(ValueError, match="unknown embodiment 'disc'; allowed: gripper"):
+    with pytest.raises(ValueError, match="unknown embodiment 'disc'; known: gripper"):
         CollectConfig.model_validate({"embodiments": ["disc"]})

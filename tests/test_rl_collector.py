@@ -130,7 +130,7 @@ def test_collector_reports_episode_ends_with_their_returns():
 def test_learned_kinds_need_a_model():
     with pytest.raises(XirlError, match="reward kind 'learned' needs a reward model"):
         make_reward_source("learned", None)
-    with pytest.raises(XirlError, match="unknown reward kind 'nope'; allowed: env, learned"):
+    with pytest.raises(XirlError, match="unknown reward kind 'nope'; known: env, learned"):
         make_reward_source("nope")
 
 

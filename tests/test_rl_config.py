@@ -36,10 +36,10 @@ def test_paper_preset():
 @pytest.mark.parametrize(
     ("fields", "pattern"),
     [
-        ({"embodiment": "tank"}, r"embodiment\n.*unknown embodiment 'tank'; allowed: gripper, "),
+        ({"embodiment": "tank"}, r"embodiment\n.*unknown embodiment 'tank'; known: gripper, "),
         (
             {"reward": "goal"},
-            r"reward\n.*unknown reward kind 'goal'; allowed: env, learned, learned\+env, "
+            r"reward\n.*unknown reward kind 'goal'; known: env, learned, learned\+env, "
             "debris_height",
         ),
         ({"num_envs": 0}, r"num_envs\n.*greater than or equal to 1"),

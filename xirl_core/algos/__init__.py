@@ -7,16 +7,20 @@ from xirl_core.algos.lifs import LIFS
 from xirl_core.algos.simclr import SimCLR
 from xirl_core.algos.tcc import TCC
 from xirl_core.algos.tcn import TCN
+from xirl_core.registry import Registry
 
-ALGORITHMS: dict[str, type[Algorithm]] = {
-    "tcc": TCC,
-    "xirl": TCC,  # the paper's name for its TCC representation
-    "tcn": TCN,
-    "lifs": LIFS,
-    "goal-classifier": GoalClassifier,
-    "imagenet": ImageNet,
-    "simclr": SimCLR,
-}
+ALGORITHMS: Registry[type[Algorithm]] = Registry(
+    "algorithm",
+    {
+        "tcc": TCC,
+        "tcn": TCN,
+        "lifs": LIFS,
+        "goal-classifier": GoalClassifier,
+        "imagenet": ImageNet,
+        "simclr": SimCLR,
+    },
+    aliases={"xirl": "tcc"},  # the paper's name for its TCC representation
+)
 
 __all__ = [
     "ALGORITHMS",

@@ -30,6 +30,7 @@ from torch import nn
 from xirl_core.algos.base import Algorithm, VideoBatch
 from xirl_core.config.pretrain import LossConfig
 from xirl_core.losses.lifs import lifs_loss
+from xirl_core.registry import Registry
 
 
 class LIFSLossConfig(LossConfig):
@@ -152,10 +153,9 @@ class UNetDecoder(nn.Module):
 
 
 # loss.decoder -> the decoder module (built for an encoder by ``for_encoder``)
-DECODERS: dict[str, type[FeatureDecoder] | type[UNetDecoder]] = {
-    "unet": UNetDecoder,
-    "pooled": FeatureDecoder,
-}
+DECODERS: Registry[type[FeatureDecoder] | type[UNetDecoder]] = Registry(
+    "LIFS decoder", {"unet": UNetDecoder, "pooled": FeatureDecoder}
+)
 
 
 class LIFS(Algorithm):
@@ -192,7 +192,7 @@ class LIFS(Algorithm):
         self.reconstruction_weight = reconstruction_weight
         self.reconstruction_size = reconstruction_size
         self.decoder_width = decoder_width
-        self.decoder_type = DECODERS[decoder]
+        self.decoder_type = DECODERS.get(decoder)
         self.feature_maps = self.decoder_type.takes_feature_maps
 
     def setup(self, encoder: nn.Module) -> None:

@@ -17,11 +17,11 @@ from xirl_core.losses.tcc import LOSS_TYPES, SIMILARITIES, TCCOptions, tcc_loss
 class TCCLossConfig(LossConfig):
     """The TCC loss (reference: deterministic, regression_mse, l2; temperature: see below)."""
 
-    loss_type: Annotated[str, registry_name("TCC loss type", lambda: LOSS_TYPES)] = Field(
+    loss_type: Annotated[str, registry_name(lambda: LOSS_TYPES)] = Field(
         "regression_mse",
         description="regression_mse, regression_mse_var, regression_huber or classification.",
     )
-    similarity: Annotated[str, registry_name("TCC similarity", lambda: SIMILARITIES)] = Field(
+    similarity: Annotated[str, registry_name(lambda: SIMILARITIES)] = Field(
         "l2", description="l2 (negative squared distance / D) or cosine (dot)."
     )
     # 0.1, not the reference's 1.0: measured on a 3 x 27-video 64 px dataset, the small

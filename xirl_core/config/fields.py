@@ -18,6 +18,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field
 
 import xmagical
+from xirl_core.registry import UnknownNameError, unknown_name_message
 
 # The embodiments in their fixed order (seeds derive from an embodiment's index here).
 EMBODIMENTS: tuple[str, ...] = xmagical.EMBODIMENT_NAMES
@@ -26,11 +27,12 @@ SPLITS: tuple[str, ...] = ("train", "valid")
 
 
 def canonical_name(kind: str, value: Any, allowed: tuple[str, ...] | list[str]) -> str:
-    """``value`` in the spelling of ``allowed`` (case-insensitive); else a ValueError."""
+    """``value`` in the spelling of ``allowed`` (case-insensitive); else an
+    ``UnknownNameError`` (a ValueError) in the registries' one format."""
     for name in allowed:
         if isinstance(value, str) and name.lower() == value.strip().lower():
             return name
-    raise ValueError(f"unknown {kind} {value!r}; allowed: {', '.join(allowed)}")
+    raise UnknownNameError(unknown_name_message(kind, value, allowed))
 
 
 def _embodiment(value: Any) -> str:

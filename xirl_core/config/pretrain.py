@@ -35,45 +35,35 @@ from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from xirl_core.config.augment import AugmentConfig
 from xirl_core.config.base import XirlConfig
-from xirl_core.config.fields import (
-    CategoryList,
-    CategoryName,
-    ImageSize,
-    Seed,
-    canonical_name,
-)
-from xirl_core.errors import XirlError
-
-PRESETS: tuple[str, ...] = ("paper", "cpu")
+from xirl_core.config.fields import CategoryList, CategoryName, ImageSize, Seed
+from xirl_core.registry import Registry
 
 
 def _preset(value: Any) -> str:
-    return canonical_name("preset", value, PRESETS)
+    return PRETRAIN_PRESETS.canonical(value, fold_case=True)
 
 
 PresetName = Annotated[str, BeforeValidator(_preset)]
 
 
-def registry_name(kind: str, registry: Callable[[], Mapping[str, Any]]) -> BeforeValidator:
-    """A validator accepting the keys of a registry, imported only when validating (the
-    registries live beside torch code, which the config module should not import)."""
+def registry_name(registry: Callable[[], Registry[Any]]) -> BeforeValidator:
+    """A validator accepting the names of a registry (an alias becomes its entry's
+    name), imported only when validating (the registries live beside torch code, which
+    the config module should not import)."""
 
-    def check(value: Any) -> Any:
-        names = registry()
-        if value not in names:
-            raise ValueError(f"unknown {kind} {value!r}; known: {', '.join(names)}")
-        return value
+    def check(value: Any) -> str:
+        return registry().canonical(value)
 
     return BeforeValidator(check)
 
 
-def _algorithms() -> Mapping[str, Any]:
+def _algorithms() -> Registry[Any]:
     from xirl_core.algos import ALGORITHMS
 
     return ALGORITHMS
 
 
-def _encoders() -> Mapping[str, Any]:
+def _encoders() -> Registry[Any]:
     from xirl_core.models.encoders import ENCODERS
 
     return ENCODERS
@@ -147,7 +137,7 @@ class PretrainDataConfig(XirlConfig):
 class ModelConfig(XirlConfig):
     """The encoder phi."""
 
-    encoder: Annotated[str, registry_name("encoder", _encoders)] = Field(
+    encoder: Annotated[str, registry_name(_encoders)] = Field(
         "small_cnn", description="Encoder architecture: small_cnn or resnet18."
     )
     width: int | None = Field(
@@ -335,7 +325,7 @@ ADDED_OFF_VALUES: dict[str, Any] = {
 class PretrainConfig(XirlConfig):
     """One pretraining run: a run folder with its config, metrics and checkpoints."""
 
-    algo: Annotated[str, registry_name("algorithm", _algorithms)] = Field(
+    algo: Annotated[str, registry_name(_algorithms)] = Field(
         "tcc",
         description="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
         "imagenet or simclr.",
@@ -351,12 +341,6 @@ class PretrainConfig(XirlConfig):
     )
     augment: AugmentConfig = Field(default_factory=AugmentConfig, description="Augmentation.")
     train: TrainConfig = Field(default_factory=TrainConfig, description="Training loop.")
-
-    @field_validator("algo")
-    @classmethod
-    def _canonical_algo(cls, value: str) -> str:
-        """Aliases (xirl) are stored as the algorithm's own name (tcc)."""
-        return _algorithms()[value].name
 
     @field_validator("loss", mode="before")
     @classmethod
@@ -415,11 +399,7 @@ class PretrainConfig(XirlConfig):
         (``xirl_core.config.layers.check_path``); None: the field's own type."""
         if name != "loss":
             return None
-        algos = _algorithms()
-        algo = data.get("algo", "tcc")
-        if algo not in algos:
-            raise XirlError(f"unknown algorithm {algo!r}; known: {', '.join(algos)}")
-        return algos[algo].loss_config
+        return _algorithms().get(data.get("algo", "tcc")).loss_config
 
     def fingerprint(self, resumable: frozenset[str] = RESUMABLE_FIELDS) -> dict[str, Any]:
         """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left
@@ -434,19 +414,23 @@ class PretrainConfig(XirlConfig):
 # Each preset is a layer over the model's defaults (which are the cpu preset's values):
 # a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
 # The loss settings are the algorithm's own (``Algorithm.presets``).
-PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
-    # The reference implementation's values; the paper's text differs on several
-    # (docs/design/method.md, "The paper preset"; docs/pretrain.md lists both).
-    "paper": {
-        "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
-        "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
-        "optim": {"lr": 1e-5, "weight_decay": 1e-4, "betas": [0.9, 0.999]},
-        "augment": {"crop": {"scale": [0.8, 1.0]}},
-        "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
+PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
+    "preset",
+    {
+        # The reference implementation's values; the paper's text differs on several
+        # (docs/design/method.md, "The paper preset"; docs/pretrain.md lists both).
+        "paper": {
+            "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
+            "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
+            "optim": {"lr": 1e-5, "weight_decay": 1e-4, "betas": [0.9, 0.999]},
+            "augment": {"crop": {"scale": [0.8, 1.0]}},
+            "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
+        },
+        # Chosen by measurement on a 2-core CPU (docs/pretrain.md, "The cpu preset").
+        "cpu": {},
     },
-    # Chosen by measurement on a 2-core CPU (docs/pretrain.md, "The cpu preset").
-    "cpu": {},
-}
+    descriptions={"paper": "the reference's settings"},
+)
 
 
 def small_cnn_depth(image_size: int, final_map: int = 4) -> int:
@@ -476,13 +460,8 @@ def pretrain_preset(name: str, algo: str = "tcc") -> dict[str, Any]:
     from xirl_core.algos import ALGORITHMS
     from xirl_core.config.layers import deep_merge
 
-    try:
-        name = _preset(name)
-    except ValueError as exc:
-        raise XirlError(str(exc)) from None
-    if algo not in ALGORITHMS:
-        raise XirlError(f"unknown algorithm {algo!r}; known: {', '.join(ALGORITHMS)}")
-    algorithm = ALGORITHMS[algo]
+    name = _preset(name)  # an UnknownNameError is an XirlError too
+    algorithm = ALGORITHMS.get(algo)
     own = algorithm.presets.get(name, {})
     if algorithm.required_model:
         own = deep_merge(own, {"model": algorithm.required_model})

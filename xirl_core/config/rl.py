@@ -23,7 +23,7 @@ from pydantic import BeforeValidator, Field, model_validator
 
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import EmbodimentName, Seed, VariantName, canonical_name
-from xirl_core.errors import XirlError
+from xirl_core.registry import Registry
 
 Device = Literal["cpu", "cuda", "auto"]
 
@@ -33,7 +33,7 @@ def _reward_kind(value: Any) -> str:
     # registry is the single list of reward kinds.
     from xirl_core.rl.rewards import REWARDS
 
-    return canonical_name("reward kind", value, list(REWARDS))
+    return REWARDS.canonical(value, fold_case=True)
 
 
 def _hidden_sizes(value: Any) -> list[int]:
@@ -227,10 +227,11 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
     }
 )
 
-SAC_PRESETS: dict[str, SACConfig] = {
-    "cpu": SACConfig(),
-    "paper": SACConfig(hidden_sizes=[1024, 1024], batch_size=1024, lr=1e-4),
-}
+SAC_PRESETS: Registry[SACConfig] = Registry(
+    "preset",
+    {"cpu": SACConfig(), "paper": SACConfig(hidden_sizes=[1024, 1024], batch_size=1024, lr=1e-4)},
+    descriptions={"paper": "the paper's SAC"},
+)
 
 # Paper RL steps per embodiment (docs/design/rl.md; mediumstick: the code's 250k).
 PAPER_STEPS: dict[str, int] = {
@@ -255,11 +256,9 @@ def rl_preset_layer(name: str, embodiment: str) -> dict[str, Any]:
     ``cpu`` (the cpu SAC and ``CPU_OVERRIDES``) or ``paper`` (the paper's SAC, 50
     evaluation episodes); both take the paper's steps for the embodiment, the budget the
     paper's curves are read at."""
-    try:
-        name = canonical_name("preset", name, list(SAC_PRESETS))
-        emb = canonical_name("embodiment", embodiment, list(PAPER_STEPS))
-    except ValueError as exc:
-        raise XirlError(str(exc)) from None
+    # An UnknownNameError is an XirlError too.
+    name = SAC_PRESETS.canonical(name, fold_case=True)
+    emb = canonical_name("embodiment", embodiment, list(PAPER_STEPS))
     layer: dict[str, Any] = {"embodiment": emb, "preset": name, "sac": SAC_PRESETS[name].to_dict()}
     layer["steps"] = PAPER_STEPS[emb]
     layer.update(PAPER_OVERRIDES if name == "paper" else CPU_OVERRIDES)

@@ -42,6 +42,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from xirl_core.errors import XirlError
+from xirl_core.registry import Registry
 
 
 def sample_videos(num_videos: int, batch_size: int, rng: np.random.Generator) -> np.ndarray:
@@ -54,7 +55,7 @@ def sample_videos(num_videos: int, batch_size: int, rng: np.random.Generator) ->
     return rng.choice(num_videos, size=batch_size, replace=False)
 
 
-SHORT_VIDEOS: tuple[str, ...] = ("cut", "pad")
+SHORT_VIDEOS = Registry.of_names("short-video rule", ("cut", "pad"))
 
 
 class FrameSampler(abc.ABC):
@@ -62,9 +63,7 @@ class FrameSampler(abc.ABC):
     ``short`` says what a video shorter than T does to its batch (module docstring)."""
 
     def __init__(self, short: str = "cut") -> None:
-        if short not in SHORT_VIDEOS:
-            raise XirlError(f"unknown short-video rule {short!r}; known: {', '.join(SHORT_VIDEOS)}")
-        self.short = short
+        self.short = SHORT_VIDEOS.canonical(short)
 
     def sample(
         self, num_frames: Sequence[int], frames_per_video: int, rng: np.random.Generator
@@ -138,15 +137,16 @@ class GoalFrameSampler(FrameSampler):
         return np.concatenate([[goal], before])
 
 
-FRAME_SAMPLERS: dict[str, type[FrameSampler]] = {
-    "uniform": UniformFrameSampler,
-    "window": WindowFrameSampler,
-    "strided": StridedFrameSampler,
-    "goal": GoalFrameSampler,
-}
+FRAME_SAMPLERS: Registry[type[FrameSampler]] = Registry(
+    "frame sampler",
+    {
+        "uniform": UniformFrameSampler,
+        "window": WindowFrameSampler,
+        "strided": StridedFrameSampler,
+        "goal": GoalFrameSampler,
+    },
+)
 
 
 def make_frame_sampler(name: str, short: str = "cut") -> FrameSampler:
-    if name not in FRAME_SAMPLERS:
-        raise XirlError(f"unknown frame sampler {name!r}; known: {', '.join(FRAME_SAMPLERS)}")
-    return FRAME_SAMPLERS[name](short)
+    return FRAME_SAMPLERS.get(name)(short)

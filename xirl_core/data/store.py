@@ -31,13 +31,14 @@ from xirl_core.config.fields import SPLITS
 from xirl_core.data import frames as codec
 from xirl_core.data.rollout import Episode
 from xirl_core.io import atomic_write_json, is_temp_name, temp_sibling
+from xirl_core.registry import Registry
 
 DEMO_JSON = "demo.json"
 STATES_FILE = "states.npy"
 ACTIONS_FILE = "actions.npy"
 REWARDS_FILE = "rewards.npy"
 FAILED_DIR = "failed"
-FORMATS = ("png", "mp4")
+FORMATS = Registry.of_names("format", ("png", "mp4"))
 
 
 @dataclass(frozen=True)
@@ -100,10 +101,8 @@ class DemoStore:
     """The demos of one dataset folder in one format: paths, atomic writes, scans."""
 
     def __init__(self, root: Path, fmt: str) -> None:
-        if fmt not in FORMATS:
-            raise ValueError(f"unknown format {fmt!r}; allowed: {', '.join(FORMATS)}")
         self.root = Path(root)
-        self.fmt = fmt
+        self.fmt = FORMATS.canonical(fmt)
 
     # -- paths -------------------------------------------------------------------------
     def demo_dir(self, split: str, embodiment: str, index: int) -> Path:

@@ -46,6 +46,7 @@ import torch
 import torch.nn.functional as F
 
 from xirl_core.errors import XirlError
+from xirl_core.registry import Registry
 
 
 @dataclass(frozen=True)
@@ -83,10 +84,9 @@ def dot(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 # name -> (similarity function, whether it is divided by D when not unit-normalised)
-SIMILARITIES: dict[str, tuple[Callable[[torch.Tensor, torch.Tensor], torch.Tensor], bool]] = {
-    "l2": (neg_squared_l2, True),
-    "cosine": (dot, False),
-}
+SIMILARITIES: Registry[tuple[Callable[[torch.Tensor, torch.Tensor], torch.Tensor], bool]] = (
+    Registry("TCC similarity", {"l2": (neg_squared_l2, True), "cosine": (dot, False)})
+)
 
 
 def _predicted_time(
@@ -131,14 +131,17 @@ def classification(
 # name -> loss(logits (N, T), steps of each cycle's video i (N, T), start frames (N,),
 # options) -> scalar mean over the N cycles. Both matching modes flatten their cycles to
 # this one layout, so a loss type is written once.
-LOSS_TYPES: dict[
-    str, Callable[[torch.Tensor, torch.Tensor, torch.Tensor, TCCOptions], torch.Tensor]
-] = {
-    "regression_mse": regression_mse,
-    "regression_mse_var": regression_mse_var,
-    "regression_huber": regression_huber,
-    "classification": classification,
-}
+LOSS_TYPES: Registry[
+    Callable[[torch.Tensor, torch.Tensor, torch.Tensor, TCCOptions], torch.Tensor]
+] = Registry(
+    "TCC loss type",
+    {
+        "regression_mse": regression_mse,
+        "regression_mse_var": regression_mse_var,
+        "regression_huber": regression_huber,
+        "classification": classification,
+    },
+)
 
 
 def draw_cycles(
@@ -195,11 +198,8 @@ def tcc_loss(
             f"frame_idxs {tuple(frame_idxs.shape)} and video_lens {tuple(video_lens.shape)} "
             f"must be (B, T) = {tuple(embs.shape[:2])} and (B,)"
         )
-    if similarity not in SIMILARITIES or loss_type not in LOSS_TYPES:
-        raise XirlError(
-            f"unknown TCC similarity {similarity!r} or loss type {loss_type!r}; "
-            f"known: {', '.join(SIMILARITIES)} and {', '.join(LOSS_TYPES)}"
-        )
+    sim_fn, per_dim = SIMILARITIES.get(similarity)
+    score = LOSS_TYPES.get(loss_type)
     if not temperature > 0:  # also refuses nan
         raise XirlError(f"TCC temperature must be > 0, got {temperature!r}")
     if num_cycles is not None and (
@@ -222,7 +222,6 @@ def tcc_loss(
     b, t, d = embs.shape
     if normalize_embeddings:
         embs = F.normalize(embs, dim=-1)
-    sim_fn, per_dim = SIMILARITIES[similarity]
     scale = temperature * (d if per_dim and not normalize_embeddings else 1)
 
     def sim(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
@@ -239,7 +238,7 @@ def tcc_loss(
         query = embs[i, start].unsqueeze(-2)  # (N, 1, D): each cycle's start frame
         alpha = sim(query, emb_j).softmax(dim=-1)  # (N, 1, T)
         logits = sim(alpha @ emb_j, emb_i).squeeze(-2)  # (N, T)
-        return LOSS_TYPES[loss_type](logits, steps[i], start, opts)
+        return score(logits, steps[i], start, opts)
 
     i, j = torch.nonzero(~torch.eye(b, dtype=torch.bool, device=embs.device), as_tuple=True)
     emb_i, emb_j = embs[i], embs[j]  # (P, T, D), P = B(B-1) ordered pairs
@@ -249,4 +248,4 @@ def tcc_loss(
     # Flatten to P*T cycles: row r of pair k scores against steps[i_k] with label r.
     row_steps = steps[i].unsqueeze(-2).expand(p, t, t).reshape(p * t, t)
     labels = torch.arange(t, device=embs.device).repeat(p)
-    return LOSS_TYPES[loss_type](logits.reshape(p * t, t), row_steps, labels, opts)
+    return score(logits.reshape(p * t, t), row_steps, labels, opts)

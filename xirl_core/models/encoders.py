@@ -29,6 +29,7 @@ import torch
 from torch import nn
 
 from xirl_core.models.resnet import ResNet18, make_head
+from xirl_core.registry import Registry
 
 
 class SmallCNN(nn.Module):
@@ -84,7 +85,6 @@ class SmallCNN(nn.Module):
 
 
 # name -> constructor(embedding_dim=..., width=..., depth=...)
-ENCODERS: dict[str, Callable[..., nn.Module]] = {
-    "small_cnn": SmallCNN,
-    "resnet18": ResNet18,
-}
+ENCODERS: Registry[Callable[..., nn.Module]] = Registry(
+    "encoder", {"small_cnn": SmallCNN, "resnet18": ResNet18}
+)

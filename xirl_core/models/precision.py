@@ -16,7 +16,9 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from xirl_core.errors import XirlError
+from xirl_core.registry import Registry
+
+PRECISIONS = Registry.of_names("precision", ("auto", "fp32", "bf16"))
 
 
 @functools.cache
@@ -32,8 +34,7 @@ def cpu_has_bf16_units() -> bool:
 def resolve_precision(name: str, device: torch.device) -> str:
     """``auto`` -> bf16 on a CPU with bf16 units, fp32 elsewhere (a GPU keeps the
     reference's fp32 unless asked); ``bf16`` on a CPU without them still works, slowly."""
-    if name not in ("auto", "fp32", "bf16"):
-        raise XirlError(f"unknown precision {name!r}; allowed: auto, fp32, bf16")
+    PRECISIONS.canonical(name)  # refuses an unknown one
     if name == "auto":
         return "bf16" if device.type == "cpu" and cpu_has_bf16_units() else "fp32"
     return name

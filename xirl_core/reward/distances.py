@@ -12,6 +12,9 @@ from collections.abc import Callable
 
 import torch
 
+from xirl_core.errors import RewardError
+from xirl_core.registry import Registry
+
 
 def l2(embs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
     return (embs - goal).norm(dim=-1)
@@ -22,7 +25,6 @@ def squared(embs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
 
 
 # name -> distance(embeddings (N, D), goal (D,)) -> (N,)
-DISTANCES: dict[str, Callable[[torch.Tensor, torch.Tensor], torch.Tensor]] = {
-    "l2": l2,
-    "squared": squared,
-}
+DISTANCES: Registry[Callable[[torch.Tensor, torch.Tensor], torch.Tensor]] = Registry(
+    "distance", {"l2": l2, "squared": squared}, error=RewardError
+)

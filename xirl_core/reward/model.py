@@ -36,6 +36,7 @@ from xirl_core.errors import RewardError
 from xirl_core.folder_kinds import PRETRAINING_RUN, refuse_other_kind
 from xirl_core.io import atomic_write_bytes, file_sha256, load_npy, npy_bytes
 from xirl_core.models.embedder import Embedder
+from xirl_core.registry import Registry
 from xirl_core.reward.distances import DISTANCES
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE
 from xirl_core.train import run_folder as rf
@@ -80,8 +81,7 @@ class GoalDistanceReward(RewardModel):
         distance: str = "l2",
         render_size: RenderSize = None,
     ) -> None:
-        if distance not in DISTANCES:
-            raise RewardError(f"unknown distance {distance!r}; known: {', '.join(DISTANCES)}")
+        self.distance_fn = DISTANCES.get(distance)  # a RewardError for an unknown one
         if goal.shape != (embedder.embedding_dim,):
             raise RewardError(
                 f"goal embedding has shape {goal.shape}, the encoder embeds to "
@@ -93,7 +93,7 @@ class GoalDistanceReward(RewardModel):
         self.distance = distance
 
     def _rewards(self, embs: torch.Tensor) -> torch.Tensor:
-        return -self.distance_scale * DISTANCES[self.distance](embs, self.goal)
+        return -self.distance_scale * self.distance_fn(embs, self.goal)
 
 
 class GoalProbabilityReward(RewardModel):
@@ -163,8 +163,7 @@ class GoalDistance(RewardKind):
         force: bool = False,
     ) -> dict[str, Any]:
         distance = "l2" if distance is None else distance
-        if distance not in DISTANCES:
-            raise RewardError(f"unknown distance {distance!r}; known: {', '.join(DISTANCES)}")
+        DISTANCES.get(distance)  # refuses an unknown one (a RewardError)
         first = embedder.embed(first_and_last[:, 0], batch_size)
         goal = embedder.embed(first_and_last[:, 1], batch_size).mean(dim=0)
         mean_distance = float(DISTANCES["l2"](first, goal).mean())
@@ -274,9 +273,9 @@ def no_separation_message(run: Path, mean_distance: float, separation: float) ->
     )
 
 
-REWARD_KINDS: dict[str, RewardKind] = {
-    kind.name: kind for kind in (GoalDistance(), GoalProbability())
-}
+REWARD_KINDS: Registry[RewardKind] = Registry(
+    "reward kind", {kind.name: kind for kind in (GoalDistance(), GoalProbability())}
+)
 
 
 def check_reward(run_dir: Path) -> tuple[RewardKind, dict[str, Any]]:
@@ -295,16 +294,14 @@ def check_reward(run_dir: Path) -> tuple[RewardKind, dict[str, Any]]:
     redo = f"redo it with `xirl embed-goal {run}`"
     try:
         info = json.loads(path.read_text(encoding="utf-8"))
-        kind = REWARD_KINDS.get(info.get("kind", GoalDistance.name))
+        name = info.get("kind", GoalDistance.name)
+        kind = REWARD_KINDS[name] if name in REWARD_KINDS else None
         if kind is not None:
             kind.check(run, info)
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise RewardError(f"unreadable reward of {run} ({exc}); {redo}") from exc
     if kind is None:
-        raise RewardError(
-            f"unknown reward kind {info.get('kind')!r} in {path}; known: "
-            f"{', '.join(REWARD_KINDS)}; {redo}"
-        )
+        raise RewardError(f"{path}: {REWARD_KINDS.unknown(info.get('kind'))}; {redo}")
     return kind, info
 
 

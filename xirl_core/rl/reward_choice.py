@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from xirl_core.errors import RewardError
+from xirl_core.registry import unknown_name_message
 
 BUILT_IN = ("env", "debris_height")
 PRETRAIN_ROOT = Path("runs/pretrain")
@@ -50,9 +51,8 @@ def reward_layer(
             )
         return {"reward": name}
     if name not in ALGORITHMS:
-        known = ", ".join([*BUILT_IN, *ALGORITHMS])
-        raise RewardError(f"unknown reward {reward!r}; known: {known}")
-    algo = ALGORITHMS[name].name
+        raise RewardError(unknown_name_message("reward", reward, [*BUILT_IN, *ALGORITHMS]))
+    algo = ALGORITHMS.canonical(name)
     run = Path(pretrained) if pretrained is not None else default_pretrained(algo, embodiment)
     if check_run:
         _check_run(run, algo, embodiment)

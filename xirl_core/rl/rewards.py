@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from xirl_core.errors import XirlError
+from xirl_core.registry import Registry
 from xirl_core.rl.wrappers import DebrisHeightReward
 
 
@@ -132,12 +133,15 @@ def _learned_plus_env(model: FrameReward | None, env_weight: float) -> RewardSou
 
 RewardBuilder = Callable[[FrameReward | None, float], RewardSource]
 
-REWARDS: dict[str, RewardBuilder] = {
-    "env": _env,
-    "learned": _learned,
-    "learned+env": _learned_plus_env,
-    "debris_height": _debris_height,
-}
+REWARDS: Registry[RewardBuilder] = Registry(
+    "reward kind",
+    {
+        "env": _env,
+        "learned": _learned,
+        "learned+env": _learned_plus_env,
+        "debris_height": _debris_height,
+    },
+)
 
 #: The kinds that need a reward model.
 LEARNED_KINDS: frozenset[str] = frozenset({"learned", "learned+env"})
@@ -148,7 +152,4 @@ def make_reward_source(
 ) -> RewardSource:
     """The reward source of ``kind`` (a ``REWARDS`` name); ``model`` for the learned kinds,
     ``env_weight`` the weight of the env reward in ``learned+env``."""
-    builder = REWARDS.get(kind)
-    if builder is None:
-        raise XirlError(f"unknown reward kind {kind!r}; allowed: {', '.join(REWARDS)}")
-    return builder(model, env_weight)
+    return REWARDS.get(kind)(model, env_weight)

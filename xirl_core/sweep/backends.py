@@ -35,6 +35,7 @@ from typing import Any, Protocol
 
 from xirl_core.errors import XirlError
 from xirl_core.orphans import exit_with_parent, parent_gone
+from xirl_core.registry import Registry
 from xirl_core.sweep.cells import STOP_GRACE_S, execute_cell
 from xirl_core.sweep.grid import Resources
 
@@ -262,18 +263,20 @@ def _check_reachable(address: str | None) -> None:
         ) from None
 
 
-BACKENDS: dict[str, Callable[..., Backend]] = {
-    "local": lambda jobs=None, address=None: LocalBackend(1 if jobs is None else jobs),
-    "ray": lambda jobs=None, address=None: RayBackend(address, jobs),
-}
+BACKENDS: Registry[Callable[..., Backend]] = Registry(
+    "backend",
+    {
+        "local": lambda jobs=None, address=None: LocalBackend(1 if jobs is None else jobs),
+        "ray": lambda jobs=None, address=None: RayBackend(address, jobs),
+    },
+)
 
 
 def make_backend(name: str, jobs: int | None = None, address: str | None = None) -> Backend:
     """The backend ``name`` (local or ray); ``address`` is Ray's only."""
-    if name not in BACKENDS:
-        raise XirlError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}")
+    build = BACKENDS.get(name)
     if address is not None and name != "ray":
         raise XirlError("--ray-address is for --backend ray")
     if jobs is not None and jobs < 1:
         raise XirlError(f"--jobs must be at least 1, got {jobs}")
-    return BACKENDS[name](jobs=jobs, address=address)
+    return build(jobs=jobs, address=address)

@@ -30,6 +30,7 @@ from typing import IO, Any, ClassVar
 
 from xirl_core.folder_lock import LOCK_NAME, wait_unlocked
 from xirl_core.io import atomic_write_json
+from xirl_core.registry import Registry
 
 Say = Callable[[str], None]
 CONFIG_FILE = "config.yaml"  # the file every run folder (pretrain, RL) writes first
@@ -198,16 +199,19 @@ class TrainRLStage(Stage):
         return {k: v for k, v in evals[-1].items() if k != "wall_time"} if evals else {}
 
 
-STAGES: dict[str, Stage] = {
-    stage.name: stage
-    for stage in (
-        CollectStage(),
-        PretrainStage(),
-        EmbedGoalStage(),
-        EvalAlignmentStage(),
-        TrainRLStage(),
-    )
-}
+STAGES: Registry[Stage] = Registry(
+    "stage",
+    {
+        stage.name: stage
+        for stage in (
+            CollectStage(),
+            PretrainStage(),
+            EmbedGoalStage(),
+            EvalAlignmentStage(),
+            TrainRLStage(),
+        )
+    },
+)
 
 
 def read_record(path: Path) -> dict[str, Any] | None:

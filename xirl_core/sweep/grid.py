@@ -44,6 +44,7 @@ from xirl_core.config.fields import EmbodimentName, Seed, Split
 from xirl_core.config.layers import read_yaml_layer
 from xirl_core.config.pretrain import PresetName
 from xirl_core.errors import XirlError
+from xirl_core.registry import UnknownNameError, unknown_name_message
 
 # The pipeline, in order; a stage needs the one named beside it (NEEDS).
 STAGE_NAMES: tuple[str, ...] = ("collect", "pretrain", "embed-goal", "eval-alignment", "train-rl")
@@ -73,9 +74,10 @@ def _algorithm(value: Any) -> str:
     if name in builtin_rewards():
         return name
     if name in ALGORITHMS:
-        return ALGORITHMS[name].name
-    known = ", ".join([*ALGORITHMS, *builtin_rewards()])
-    raise ValueError(f"unknown algorithm {value!r}; known: {known}")
+        return ALGORITHMS.canonical(name)
+    raise UnknownNameError(
+        unknown_name_message("algorithm", value, [*ALGORITHMS, *builtin_rewards()])
+    )
 
 
 def _distinct(values: list[Any]) -> list[Any]:
@@ -94,9 +96,7 @@ def is_learned(algorithm: str) -> bool:
 def _distance(value: Any) -> Any:
     from xirl_core.reward.distances import DISTANCES
 
-    if value is not None and value not in DISTANCES:
-        raise ValueError(f"unknown distance {value!r}; known: {', '.join(DISTANCES)}")
-    return value
+    return value if value is None else DISTANCES.canonical(value)
 
 
 class EmbedGoalSettings(XirlConfig):

@@ -30,6 +30,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from xirl_core.config.fields import EMBODIMENTS  # noqa: E402
 from xirl_core.data.dataset import VideoRecord, list_videos  # noqa: E402
 from xirl_core.errors import DatasetError, XirlError  # noqa: E402
+from xirl_core.registry import Registry  # noqa: E402
 from xirl_core.reward import embed_video  # noqa: E402
 from xirl_core.train import load_embedder  # noqa: E402
 from xirl_core.train import run_folder as rf  # noqa: E402
@@ -41,7 +42,7 @@ from xirl_core.viz.reward_plots import (  # noqa: E402
     staged,
 )
 
-METHODS: tuple[str, ...] = ("pca", "tsne")
+METHODS = Registry.of_names("--method", ("pca", "tsne"))
 COLOUR_MAPS: tuple[str, ...] = ("Blues", "Oranges", "Greens", "Reds", "Purples", "Greys")
 SHADE = (0.3, 1.0)  # colour-map range from the first frame to the last (0 is near white)
 TSNE_MIN_POINTS = 4
@@ -74,10 +75,7 @@ class EmbeddedFrames:
 
 
 def check_method(method: str) -> str:
-    name = method.strip().lower()
-    if name not in METHODS:
-        raise XirlError(f"unknown --method {method!r}; allowed: {', '.join(METHODS)}")
-    return name
+    return METHODS.canonical(method, fold_case=True)
 
 
 def pca_2d(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
