@@ -77,3 +77,39 @@ def test_the_presets_defaults_are_shown_as_the_presets_give_them():
 def test_each_command_says_how_it_resumes(command, says):
     shown = CliRunner().invoke(app, [command, "--help"], terminal_width=200)
     assert says in " ".join(shown.output.split())
+
+
+def test_name_lists_in_help_come_from_the_registries():
+    """Every member of a registry is named where the help lists the choices, so adding
+    one (an algorithm, an encoder, a reward kind) updates the help."""
+    from xirl_core.algos import ALGORITHMS
+    from xirl_core.config.fields import EMBODIMENTS
+    from xirl_core.config.pretrain import PRETRAIN_PRESETS, ModelConfig
+    from xirl_core.config.rl import SAC_PRESETS
+    from xirl_core.models.encoders import ENCODERS
+    from xirl_core.reward.distances import DISTANCES
+    from xirl_core.rl.rewards import REWARDS
+    from xirl_core.sweep.backends import BACKENDS
+    from xmagical.experts import POLICIES
+
+    def help_of(path: list[str], option: str) -> str:
+        return options_of(path)[option].help or ""
+
+    lists = [
+        (PretrainConfig.model_fields["algo"].description, ALGORITHMS),
+        (help_of(["pretrain"], "--algo"), ALGORITHMS),
+        (help_of(["train-rl"], "--reward"), ALGORITHMS.primary_names()),
+        (help_of(["train-rl"], "--reward"), ("env", "debris_height")),
+        (ModelConfig.model_fields["encoder"].description, ENCODERS),
+        (RLConfig.model_fields["reward"].description, REWARDS),
+        (help_of(["pretrain"], "--preset"), PRETRAIN_PRESETS),
+        (help_of(["train-rl"], "--preset"), SAC_PRESETS),
+        (help_of(["train-rl"], "--embodiment"), EMBODIMENTS),
+        (help_of(["collect"], "--embodiments"), EMBODIMENTS),
+        (help_of(["collect"], "--policy"), POLICIES),
+        (help_of(["embed-goal"], "--distance"), DISTANCES),
+        (help_of(["sweep"], "--backend"), BACKENDS),
+    ]
+    for text, names in lists:
+        for name in names:
+            assert name in text, (name, text)

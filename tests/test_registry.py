@@ -75,3 +75,4 @@ def test_help_texts():
     assert reg.spoken() == "apple (alias malus), pear (the green one) or plum"
     assert reg.spoken("and", names=["plum", "pear"]) == "plum and pear (the green one)"
     assert spoken_list(["a"]) == "a" and spoken_list([]) == "" and spoken_list("ab") == "a or b"
+    assert spoken_list("abc", None) == "a, b, c" and reg.spoken(None, names=["plum"]) == "plum"

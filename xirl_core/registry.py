@@ -27,6 +27,7 @@ from typing import Any, Generic, TypeVar
 from xirl_core.errors import XirlError
 
 V = TypeVar("V")
+W = TypeVar("W")
 
 
 class UnknownNameError(XirlError, ValueError):
@@ -39,10 +40,10 @@ def unknown_name_message(kind: str, name: Any, known: Iterable[str]) -> str:
     return f"unknown {kind} {name!r}; known: {', '.join(known)}"
 
 
-def spoken_list(items: Sequence[str], last: str = "or") -> str:
-    """``a, b or c`` (``last`` joins the last two; one item alone, none: "")."""
-    if len(items) < 2:
-        return "".join(items)
+def spoken_list(items: Sequence[str], last: str | None = "or") -> str:
+    """``a, b or c`` (``last`` joins the last two; None: a comma, ``a, b, c``)."""
+    if len(items) < 2 or last is None:
+        return ", ".join(items)
     return f"{', '.join(items[:-1])} {last} {items[-1]}"
 
 
@@ -83,12 +84,37 @@ class Registry(Generic[V]):
         kind: str,
         names: Iterable[str],
         *,
+        aliases: Mapping[str, str] | None = None,
         descriptions: Mapping[str, str] | None = None,
         error: type[Exception] = UnknownNameError,
     ) -> Registry[None]:
         """A registry of names alone (its members None): the choices of a setting whose
-        implementations live elsewhere, or that need none."""
-        return Registry(kind, dict.fromkeys(names), descriptions=descriptions, error=error)
+        implementations live elsewhere (``implemented_by``), or that need none."""
+        return Registry(
+            kind, dict.fromkeys(names), aliases=aliases, descriptions=descriptions, error=error
+        )
+
+    def implemented_by(
+        self, members: Mapping[str, W], *, error: type[Exception] | None = None
+    ) -> Registry[W]:
+        """A registry of the same kind, names, aliases and descriptions with ``members``,
+        one for each name, exactly: the implementations of a registry of names that a
+        lower layer (a config) validates against, so the two cannot drift apart (a
+        ValueError, at import, names the difference)."""
+        if set(members) != set(self._members):
+            missing = sorted(set(self._members) - set(members))
+            extra = sorted(set(members) - set(self._members))
+            raise ValueError(
+                f"{self.kind} registry: the members do not match the names "
+                f"(missing: {', '.join(missing) or '-'}; not named: {', '.join(extra) or '-'})"
+            )
+        return Registry(
+            self.kind,
+            {name: members[name] for name in self._members},
+            aliases=self._aliases,
+            descriptions=self._descriptions,
+            error=self.error if error is None else error,
+        )
 
     # -- adding members ----------------------------------------------------------------
     def register(self, name: str, member: V, *, description: str | None = None) -> V:
@@ -154,9 +180,9 @@ class Registry(Generic[V]):
         return self._descriptions.get(self._aliases.get(name, name))
 
     # -- help texts ----------------------------------------------------------------------
-    def spoken(self, last: str = "or", names: Sequence[str] | None = None) -> str:
-        """The entries for a help text: "a (its description), b (alias c) or d";
-        ``names``: only these (in their order)."""
+    def spoken(self, last: str | None = "or", names: Sequence[str] | None = None) -> str:
+        """The entries for a help text: "a (its description), b (alias c) or d" (``last``
+        as in ``spoken_list``); ``names``: only these (in their order)."""
         parts = []
         for name in self.primary_names() if names is None else names:
             extras = [self._descriptions[name]] if name in self._descriptions else []

@@ -9,6 +9,7 @@ import typer
 
 from xirl_cli.errors import user_errors
 from xirl_cli.options import DeviceOption
+from xirl_core.config.fields import DISTANCE_NAMES
 
 
 def embed_goal(
@@ -20,8 +21,7 @@ def embed_goal(
     distance: Annotated[
         str | None,
         typer.Option(
-            help="l2 (the reference's) or squared (the paper's text); distance-to-goal "
-            "rewards only (default: l2)."
+            help=f"{DISTANCE_NAMES.spoken()}; distance-to-goal rewards only (default: l2)."
         ),
     ] = None,
     device: DeviceOption = "auto",

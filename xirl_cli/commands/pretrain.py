@@ -25,6 +25,7 @@ from xirl_cli.runs import (
     refuse_existing,
     resume_base,
 )
+from xirl_core.config.algorithms import ALGORITHM_NAMES
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import (
     PRETRAIN_PRESETS,
@@ -137,8 +138,8 @@ def pretrain(
     algo: Annotated[
         str | None,
         typer.Option(
-            help="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
-            "imagenet or simclr (the paper's baselines; docs/pretrain.md) (default: tcc)."
+            help=f"Representation algorithm: {ALGORITHM_NAMES.spoken()} (the paper's "
+            "baselines; docs/pretrain.md) (default: tcc)."
         ),
     ] = None,
     out: Annotated[
@@ -150,8 +151,7 @@ def pretrain(
     preset: Annotated[
         str | None,
         typer.Option(
-            help="paper (the reference's settings) or cpu (default: paper with a "
-            "CUDA GPU, cpu without)."
+            help=f"{PRETRAIN_PRESETS.spoken()} (default: paper with a CUDA GPU, cpu without)."
         ),
     ] = None,
     config_file: ConfigFileOption = None,

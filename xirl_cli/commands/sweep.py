@@ -21,6 +21,7 @@ from xirl_cli.errors import user_errors
 from xirl_cli.progress import RunProgress
 from xirl_cli.runs import EXIT_INTERRUPTED, terminate_as_interrupt
 from xirl_core.folder_lock import check_unlocked
+from xirl_core.sweep.backends import BACKENDS
 from xirl_core.sweep.grid import STAGE_NAMES, load_grid
 
 STATUS_STYLE = {"done": "green", "partial": "yellow", "todo": "default"}
@@ -74,9 +75,7 @@ def sweep(
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="Print the plan and each cell's status; run nothing.")
     ] = False,
-    backend: Annotated[
-        str, typer.Option(help="local (worker processes here) or ray (tasks on a Ray cluster).")
-    ] = "local",
+    backend: Annotated[str, typer.Option(help=f"{BACKENDS.spoken()}.")] = "local",
     jobs: Annotated[
         int | None,
         typer.Option(

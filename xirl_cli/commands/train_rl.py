@@ -26,18 +26,30 @@ from xirl_cli.runs import (
     refuse_existing,
     resume_base,
 )
+from xirl_core.config.algorithms import ALGORITHM_NAMES
+from xirl_core.config.fields import EMBODIMENTS
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import (
+    BUILT_IN_REWARDS,
     CPU_OVERRIDES,
     PAPER_OVERRIDES,
     PAPER_STEPS,
+    REWARD_KIND_NAMES,
+    SAC_PRESETS,
     RLConfig,
     rl_preset_layer,
 )
 from xirl_core.folder_kinds import RL_RUN
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.run_names import rl_run_name
+
+# What --reward takes: the kinds that need no model, or an algorithm's learned reward.
+REWARD_HELP = (
+    f"{REWARD_KIND_NAMES.spoken(None, names=BUILT_IN_REWARDS)}, or an algorithm "
+    f"({', '.join(ALGORITHM_NAMES.primary_names())}) whose pretraining run gives the "
+    "learned reward"
+)
 
 
 def field_default(name: str) -> str:
@@ -79,16 +91,12 @@ def train_rl(
     embodiment: Annotated[
         str | None,
         typer.Option(
-            help="Embodiment that learns: gripper, shortstick, mediumstick, longstick "
-            "(required unless --resume)."
+            help=f"Embodiment that learns: {', '.join(EMBODIMENTS)} (required unless --resume)."
         ),
     ] = None,
     reward: Annotated[
         str | None,
-        typer.Option(
-            help="env (sparse), debris_height (hand-made), or an algorithm (tcc) "
-            "whose pretraining run gives the learned reward (default: env)."
-        ),
+        typer.Option(help=f"{REWARD_HELP} (default: env)."),
     ] = None,
     pretrained: Annotated[
         Path | None,
@@ -116,9 +124,7 @@ def train_rl(
     ] = None,
     preset: Annotated[
         str | None,
-        typer.Option(
-            help="paper (the paper's SAC) or cpu (default: paper with a CUDA GPU, cpu without)."
-        ),
+        typer.Option(help=f"{SAC_PRESETS.spoken()} (default: paper with a CUDA GPU, cpu without)."),
     ] = None,
     config_file: ConfigFileOption = None,
     sets: SetOption = None,

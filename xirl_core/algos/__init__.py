@@ -1,4 +1,5 @@
-"""Representation algorithms, by name: adding one is a file and a line here."""
+"""Representation algorithms, by name: adding one is a file, its name in
+``xirl_core.config.algorithms`` and a line here."""
 
 from xirl_core.algos.base import Algorithm, VideoBatch
 from xirl_core.algos.goal_classifier import GoalClassifier
@@ -7,10 +8,11 @@ from xirl_core.algos.lifs import LIFS
 from xirl_core.algos.simclr import SimCLR
 from xirl_core.algos.tcc import TCC
 from xirl_core.algos.tcn import TCN
+from xirl_core.config.algorithms import ALGORITHM_NAMES
 from xirl_core.registry import Registry
 
-ALGORITHMS: Registry[type[Algorithm]] = Registry(
-    "algorithm",
+# One class per name of ALGORITHM_NAMES (its aliases too: xirl is tcc).
+ALGORITHMS: Registry[type[Algorithm]] = ALGORITHM_NAMES.implemented_by(
     {
         "tcc": TCC,
         "tcn": TCN,
@@ -18,8 +20,7 @@ ALGORITHMS: Registry[type[Algorithm]] = Registry(
         "goal-classifier": GoalClassifier,
         "imagenet": ImageNet,
         "simclr": SimCLR,
-    },
-    aliases={"xirl": "tcc"},  # the paper's name for its TCC representation
+    }
 )
 
 __all__ = [

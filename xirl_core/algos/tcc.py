@@ -18,11 +18,10 @@ class TCCLossConfig(LossConfig):
     """The TCC loss (reference: deterministic, regression_mse, l2; temperature: see below)."""
 
     loss_type: Annotated[str, registry_name(lambda: LOSS_TYPES)] = Field(
-        "regression_mse",
-        description="regression_mse, regression_mse_var, regression_huber or classification.",
+        "regression_mse", description=f"{LOSS_TYPES.spoken()}."
     )
     similarity: Annotated[str, registry_name(lambda: SIMILARITIES)] = Field(
-        "l2", description="l2 (negative squared distance / D) or cosine (dot)."
+        "l2", description=f"{SIMILARITIES.spoken()}."
     )
     # 0.1, not the reference's 1.0: measured on a 3 x 27-video 64 px dataset, the small
     # CNN at 1.0 stays at the trivial loss (~1/12) for 300 iterations whatever the lr

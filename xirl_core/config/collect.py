@@ -22,12 +22,24 @@ from xirl_core.config.fields import (
     Seed,
     VariantName,
     View,
-    canonical_name,
 )
+from xirl_core.registry import Registry
 from xmagical import PHYSICS_VERSION
 from xmagical.experts import POLICIES
 
 CHECKPOINT_PREFIX = "checkpoint:"  # see xirl_core.rl.policy_player
+
+# What ``policy`` takes: the benchmark's policies and a trained SAC policy.
+POLICY_NAMES = Registry.of_names(
+    "policy",
+    [*POLICIES, f"{CHECKPOINT_PREFIX}PATH"],
+    descriptions={
+        "scripted": "the embodiment's expert; keeps solved demos only",
+        "random": "keeps every episode",
+        f"{CHECKPOINT_PREFIX}PATH": "the deterministic SAC policy of the RL run folder PATH, "
+        "for its embodiment only; keeps solved demos only",
+    },
+)
 
 
 def is_checkpoint_policy(value: Any) -> bool:
@@ -51,7 +63,7 @@ def locate_policy_checkpoint(value: str):
 def _policy(value: Any) -> str:
     if is_checkpoint_policy(value):
         return locate_policy_checkpoint(value).policy_name
-    return canonical_name("policy", value, [*POLICIES, f"{CHECKPOINT_PREFIX}PATH"])
+    return POLICY_NAMES.canonical(value, fold_case=True)
 
 
 PolicyName = Annotated[str, BeforeValidator(_policy)]
@@ -75,8 +87,7 @@ class CollectConfig(XirlConfig):
 
     embodiments: EmbodimentList = Field(
         default_factory=lambda: list(EMBODIMENTS),
-        description="Embodiments to collect, comma-separated (gripper, shortstick, "
-        "mediumstick, longstick).",
+        description=f"Embodiments to collect, comma-separated ({', '.join(EMBODIMENTS)}).",
     )
     num_demos: int = Field(
         1000, ge=1, description="Demos per embodiment (train and valid together)."
@@ -93,9 +104,7 @@ class CollectConfig(XirlConfig):
     )
     policy: PolicyName = Field(
         "scripted",
-        description="scripted (the embodiment's expert; keeps solved demos only), random "
-        "(keeps every episode) or checkpoint:PATH (the deterministic SAC policy of the RL "
-        "run folder PATH, for its embodiment only; keeps solved demos only).",
+        description=f"{POLICY_NAMES.spoken()}.",
     )
     noise: float = Field(
         0.1,

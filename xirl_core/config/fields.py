@@ -18,12 +18,20 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field
 
 import xmagical
-from xirl_core.registry import UnknownNameError, unknown_name_message
+from xirl_core.registry import Registry, UnknownNameError, unknown_name_message
 
 # The embodiments in their fixed order (seeds derive from an embodiment's index here).
 EMBODIMENTS: tuple[str, ...] = xmagical.EMBODIMENT_NAMES
 
 SPLITS: tuple[str, ...] = ("train", "valid")
+
+# Distances of a goal-distance reward (``xirl embed-goal --distance``);
+# ``xirl_core.reward.distances.DISTANCES`` implements exactly these.
+DISTANCE_NAMES = Registry.of_names(
+    "distance",
+    ("l2", "squared"),
+    descriptions={"l2": "the reference's", "squared": "the paper's text"},
+)
 
 
 def canonical_name(kind: str, value: Any, allowed: tuple[str, ...] | list[str]) -> str:

@@ -33,10 +33,35 @@ from pydantic import (
 )
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
+from xirl_core.config.algorithms import ALGORITHM_NAMES
 from xirl_core.config.augment import AugmentConfig
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import CategoryList, CategoryName, ImageSize, Seed
-from xirl_core.registry import Registry
+from xirl_core.registry import Registry, spoken_list
+
+# Each preset is a layer over the model's defaults (which are the cpu preset's values):
+# a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
+# The loss settings are the algorithm's own (``Algorithm.presets``).
+PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
+    "preset",
+    {
+        # The reference implementation's values; the paper's text differs on several
+        # (docs/design/method.md, "The paper preset"; docs/pretrain.md lists both).
+        "paper": {
+            "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
+            "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
+            "optim": {"lr": 1e-5, "weight_decay": 1e-4, "betas": [0.9, 0.999]},
+            "augment": {"crop": {"scale": [0.8, 1.0]}},
+            "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
+        },
+        # Chosen by measurement on a 2-core CPU (docs/pretrain.md, "The cpu preset").
+        "cpu": {},
+    },
+    descriptions={"paper": "the reference's settings"},
+)
+
+# The encoders of ``xirl_core.models.encoders.ENCODERS`` (which implements exactly these).
+ENCODER_NAMES = Registry.of_names("encoder", ("small_cnn", "resnet18"))
 
 
 def _preset(value: Any) -> str:
@@ -61,12 +86,6 @@ def _algorithms() -> Registry[Any]:
     from xirl_core.algos import ALGORITHMS
 
     return ALGORITHMS
-
-
-def _encoders() -> Registry[Any]:
-    from xirl_core.models.encoders import ENCODERS
-
-    return ENCODERS
 
 
 def setting_error(loc: tuple[str, ...], value: Any, message: str) -> ValidationError:
@@ -137,8 +156,8 @@ class PretrainDataConfig(XirlConfig):
 class ModelConfig(XirlConfig):
     """The encoder phi."""
 
-    encoder: Annotated[str, registry_name(_encoders)] = Field(
-        "small_cnn", description="Encoder architecture: small_cnn or resnet18."
+    encoder: Annotated[str, BeforeValidator(ENCODER_NAMES.canonical)] = Field(
+        "small_cnn", description=f"Encoder architecture: {ENCODER_NAMES.spoken()}."
     )
     width: int | None = Field(
         None,
@@ -325,13 +344,13 @@ ADDED_OFF_VALUES: dict[str, Any] = {
 class PretrainConfig(XirlConfig):
     """One pretraining run: a run folder with its config, metrics and checkpoints."""
 
-    algo: Annotated[str, registry_name(_algorithms)] = Field(
-        "tcc",
-        description="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
-        "imagenet or simclr.",
+    algo: Annotated[str, BeforeValidator(ALGORITHM_NAMES.canonical)] = Field(
+        "tcc", description=f"Representation algorithm: {ALGORITHM_NAMES.spoken()}."
     )
     preset: PresetName | None = Field(
-        None, description="The preset the defaults came from (paper or cpu), as recorded."
+        None,
+        description="The preset the defaults came from "
+        f"({spoken_list(PRETRAIN_PRESETS.names())}), as recorded.",
     )
     data: PretrainDataConfig = Field(default_factory=PretrainDataConfig, description="Data.")
     model: ModelConfig = Field(default_factory=ModelConfig, description="Encoder.")
@@ -409,28 +428,6 @@ class PretrainConfig(XirlConfig):
             for k, v in super().fingerprint(resumable).items()
             if not (k in ADDED_OFF_VALUES and v == ADDED_OFF_VALUES[k])
         }
-
-
-# Each preset is a layer over the model's defaults (which are the cpu preset's values):
-# a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
-# The loss settings are the algorithm's own (``Algorithm.presets``).
-PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
-    "preset",
-    {
-        # The reference implementation's values; the paper's text differs on several
-        # (docs/design/method.md, "The paper preset"; docs/pretrain.md lists both).
-        "paper": {
-            "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
-            "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
-            "optim": {"lr": 1e-5, "weight_decay": 1e-4, "betas": [0.9, 0.999]},
-            "augment": {"crop": {"scale": [0.8, 1.0]}},
-            "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
-        },
-        # Chosen by measurement on a 2-core CPU (docs/pretrain.md, "The cpu preset").
-        "cpu": {},
-    },
-    descriptions={"paper": "the reference's settings"},
-)
 
 
 def small_cnn_depth(image_size: int, final_map: int = 4) -> int:

@@ -22,18 +22,36 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field, model_validator
 
 from xirl_core.config.base import XirlConfig
-from xirl_core.config.fields import EmbodimentName, Seed, VariantName, canonical_name
-from xirl_core.registry import Registry
+from xirl_core.config.fields import (
+    EMBODIMENTS,
+    EmbodimentName,
+    Seed,
+    VariantName,
+    canonical_name,
+)
+from xirl_core.registry import Registry, spoken_list
 
 Device = Literal["cpu", "cuda", "auto"]
 
 
-def _reward_kind(value: Any) -> str:
-    # Imported here, not at module level: xirl_core.rl imports this module, and the
-    # registry is the single list of reward kinds.
-    from xirl_core.rl.rewards import REWARDS
+# The reward kinds SAC can be paid (``xirl_core.rl.rewards.REWARDS`` implements exactly
+# these).
+REWARD_KIND_NAMES = Registry.of_names(
+    "reward kind",
+    ("env", "learned", "learned+env", "debris_height"),
+    descriptions={
+        "env": "sparse task reward",
+        "learned": "reward model on the render of s_t+1",
+        "learned+env": "learned + env_reward_weight * env",
+        "debris_height": "hand-made: mean debris y",
+    },
+)
+# The kinds that need no reward model: with the algorithms, the names ``--reward`` takes.
+BUILT_IN_REWARDS: tuple[str, ...] = ("env", "debris_height")
 
-    return REWARDS.canonical(value, fold_case=True)
+
+def _reward_kind(value: Any) -> str:
+    return REWARD_KIND_NAMES.canonical(value, fold_case=True)
 
 
 def _hidden_sizes(value: Any) -> list[int]:
@@ -114,24 +132,28 @@ class SACConfig(XirlConfig):
         return self
 
 
+SAC_PRESETS: Registry[SACConfig] = Registry(
+    "preset",
+    {"cpu": SACConfig(), "paper": SACConfig(hidden_sizes=[1024, 1024], batch_size=1024, lr=1e-4)},
+    descriptions={"paper": "the paper's SAC"},
+)
+
+
 class RLConfig(XirlConfig):
     """One SAC run on one embodiment's SweepToTop state env with one reward."""
 
     embodiment: EmbodimentName = Field(
-        description="Embodiment that learns (gripper, shortstick, mediumstick, longstick)."
+        description=f"Embodiment that learns ({', '.join(EMBODIMENTS)})."
     )
     preset: Literal["paper", "cpu"] | None = Field(
-        None, description="The preset the settings came from (paper or cpu), as recorded."
+        None,
+        description="The preset the settings came from "
+        f"({spoken_list(SAC_PRESETS.names())}), as recorded.",
     )
     variant: VariantName = Field(
         "TestLayout", description="X-MAGICAL task variant of training and evaluation envs."
     )
-    reward: RewardKind = Field(
-        "env",
-        description="Reward kind: env (sparse task reward), learned (reward model on the "
-        "render of s_t+1), learned+env (learned + env_reward_weight * env), debris_height "
-        "(hand-made: mean debris y).",
-    )
+    reward: RewardKind = Field("env", description=f"Reward kind: {REWARD_KIND_NAMES.spoken()}.")
     reward_run: Path | None = Field(
         None,
         description="Pretrain run folder whose reward model (load_reward) the learned kinds "
@@ -227,11 +249,6 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
     }
 )
 
-SAC_PRESETS: Registry[SACConfig] = Registry(
-    "preset",
-    {"cpu": SACConfig(), "paper": SACConfig(hidden_sizes=[1024, 1024], batch_size=1024, lr=1e-4)},
-    descriptions={"paper": "the paper's SAC"},
-)
 
 # Paper RL steps per embodiment (docs/design/rl.md; mediumstick: the code's 250k).
 PAPER_STEPS: dict[str, int] = {

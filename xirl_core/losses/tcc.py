@@ -85,7 +85,11 @@ def dot(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 # name -> (similarity function, whether it is divided by D when not unit-normalised)
 SIMILARITIES: Registry[tuple[Callable[[torch.Tensor, torch.Tensor], torch.Tensor], bool]] = (
-    Registry("TCC similarity", {"l2": (neg_squared_l2, True), "cosine": (dot, False)})
+    Registry(
+        "TCC similarity",
+        {"l2": (neg_squared_l2, True), "cosine": (dot, False)},
+        descriptions={"l2": "negative squared distance / D", "cosine": "dot"},
+    )
 )
 
 

@@ -28,6 +28,7 @@ from collections.abc import Callable
 import torch
 from torch import nn
 
+from xirl_core.config.pretrain import ENCODER_NAMES
 from xirl_core.models.resnet import ResNet18, make_head
 from xirl_core.registry import Registry
 
@@ -85,6 +86,7 @@ class SmallCNN(nn.Module):
 
 
 # name -> constructor(embedding_dim=..., width=..., depth=...)
-ENCODERS: Registry[Callable[..., nn.Module]] = Registry(
-    "encoder", {"small_cnn": SmallCNN, "resnet18": ResNet18}
+# One per name of the config's ENCODER_NAMES.
+ENCODERS: Registry[Callable[..., nn.Module]] = ENCODER_NAMES.implemented_by(
+    {"small_cnn": SmallCNN, "resnet18": ResNet18}
 )

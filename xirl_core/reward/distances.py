@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import torch
 
+from xirl_core.config.fields import DISTANCE_NAMES
 from xirl_core.errors import RewardError
 from xirl_core.registry import Registry
 
@@ -25,6 +26,6 @@ def squared(embs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
 
 
 # name -> distance(embeddings (N, D), goal (D,)) -> (N,)
-DISTANCES: Registry[Callable[[torch.Tensor, torch.Tensor], torch.Tensor]] = Registry(
-    "distance", {"l2": l2, "squared": squared}, error=RewardError
+DISTANCES: Registry[Callable[[torch.Tensor, torch.Tensor], torch.Tensor]] = (
+    DISTANCE_NAMES.implemented_by({"l2": l2, "squared": squared}, error=RewardError)
 )

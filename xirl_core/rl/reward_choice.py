@@ -15,10 +15,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from xirl_core.config.rl import BUILT_IN_REWARDS
 from xirl_core.errors import RewardError
 from xirl_core.registry import unknown_name_message
 
-BUILT_IN = ("env", "debris_height")
+BUILT_IN = BUILT_IN_REWARDS
 PRETRAIN_ROOT = Path("runs/pretrain")
 
 

@@ -18,6 +18,7 @@ from typing import Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
+from xirl_core.config.rl import REWARD_KIND_NAMES
 from xirl_core.errors import XirlError
 from xirl_core.registry import Registry
 from xirl_core.rl.wrappers import DebrisHeightReward
@@ -133,14 +134,14 @@ def _learned_plus_env(model: FrameReward | None, env_weight: float) -> RewardSou
 
 RewardBuilder = Callable[[FrameReward | None, float], RewardSource]
 
-REWARDS: Registry[RewardBuilder] = Registry(
-    "reward kind",
+# One builder per name of the config's REWARD_KIND_NAMES.
+REWARDS: Registry[RewardBuilder] = REWARD_KIND_NAMES.implemented_by(
     {
         "env": _env,
         "learned": _learned,
         "learned+env": _learned_plus_env,
         "debris_height": _debris_height,
-    },
+    }
 )
 
 #: The kinds that need a reward model.

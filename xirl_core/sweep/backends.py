@@ -269,6 +269,7 @@ BACKENDS: Registry[Callable[..., Backend]] = Registry(
         "local": lambda jobs=None, address=None: LocalBackend(1 if jobs is None else jobs),
         "ray": lambda jobs=None, address=None: RayBackend(address, jobs),
     },
+    descriptions={"local": "worker processes here", "ray": "tasks on a Ray cluster"},
 )
 
 

@@ -39,10 +39,12 @@ from pydantic import (
     model_validator,
 )
 
+from xirl_core.config.algorithms import ALGORITHM_NAMES
 from xirl_core.config.base import XirlConfig
-from xirl_core.config.fields import EmbodimentName, Seed, Split
+from xirl_core.config.fields import DISTANCE_NAMES, EmbodimentName, Seed, Split
 from xirl_core.config.layers import read_yaml_layer
 from xirl_core.config.pretrain import PresetName
+from xirl_core.config.rl import BUILT_IN_REWARDS
 from xirl_core.errors import XirlError
 from xirl_core.registry import UnknownNameError, unknown_name_message
 
@@ -60,23 +62,19 @@ VARIANT_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 
 
 def builtin_rewards() -> tuple[str, ...]:
-    from xirl_core.rl.reward_choice import BUILT_IN
-
-    return BUILT_IN
+    return BUILT_IN_REWARDS
 
 
 def _algorithm(value: Any) -> str:
     """An algorithm of ``xirl_core.algos.ALGORITHMS`` by its own name (xirl -> tcc), or a
     built-in reward (env, debris_height), which trains no encoder."""
-    from xirl_core.algos import ALGORITHMS
-
     name = value.strip().lower() if isinstance(value, str) else value
     if name in builtin_rewards():
         return name
-    if name in ALGORITHMS:
-        return ALGORITHMS.canonical(name)
+    if name in ALGORITHM_NAMES:
+        return ALGORITHM_NAMES.canonical(name)
     raise UnknownNameError(
-        unknown_name_message("algorithm", value, [*ALGORITHMS, *builtin_rewards()])
+        unknown_name_message("algorithm", value, [*ALGORITHM_NAMES, *builtin_rewards()])
     )
 
 
@@ -94,9 +92,7 @@ def is_learned(algorithm: str) -> bool:
 
 # -- the settings of the two stages whose commands take plain flags -------------------
 def _distance(value: Any) -> Any:
-    from xirl_core.reward.distances import DISTANCES
-
-    return value if value is None else DISTANCES.canonical(value)
+    return value if value is None else DISTANCE_NAMES.canonical(value)
 
 
 class EmbedGoalSettings(XirlConfig):
@@ -104,7 +100,7 @@ class EmbedGoalSettings(XirlConfig):
 
     distance: Annotated[str | None, BeforeValidator(_distance)] = Field(
         None,
-        description="l2 (the reference's) or squared (the paper's text), for "
+        description=f"{DISTANCE_NAMES.spoken()}, for "
         "distance-to-goal rewards only (default: the reward's own, l2; a goal classifier "
         "takes none).",
     )
