@@ -35,6 +35,11 @@ from xirl_core.train import run_folder as rf
 from xirl_core.train.factory import build_algorithm, build_encoder
 
 
+def lifs(**changes) -> LIFS:
+    """LIFS with LIFSLossConfig's defaults (the one set) and ``changes``."""
+    return LIFS(**LIFSLossConfig(**changes).model_dump())
+
+
 def first_stage_weight(encoder: torch.nn.Module) -> torch.Tensor:
     """A parameter of the encoder's first stage (small CNN: block 1; ResNet: layer1)."""
     return (
@@ -47,9 +52,9 @@ def test_invariance_of_hand_made_embeddings():
     t = 1: 2, 2, 2 -> 0. Mean over 2 x 3 (t, pair) = 14 / 6; / temperature 0.5."""
     embs = torch.tensor([[[0.0], [2.0]], [[1.0], [2.0]], [[3.0], [2.0]]])
     assert invariance_loss(embs, 0.5).item() == pytest.approx(14 / 6 / 0.5)
-    assert invariance_loss(torch.ones(4, 3, 2)).item() == 0.0
+    assert invariance_loss(torch.ones(4, 3, 2), 0.1).item() == 0.0
     with pytest.raises(XirlError, match="B >= 2"):
-        invariance_loss(torch.zeros(1, 3, 2))
+        invariance_loss(torch.zeros(1, 3, 2), 0.1)
 
 
 def test_total_is_invariance_plus_weighted_reconstruction():
@@ -59,7 +64,7 @@ def test_total_is_invariance_plus_weighted_reconstruction():
     total = lifs_loss(embs, recon, target, temperature=0.1, reconstruction_weight=2.0)
     assert total.item() == pytest.approx(2.5 + 2 * 0.25)
     with pytest.raises(XirlError, match="differ in shape"):
-        lifs_loss(embs, recon, target[:, :, :2])
+        lifs_loss(embs, recon, target[:, :, :2], temperature=0.1, reconstruction_weight=1.0)
 
 
 @pytest.mark.parametrize("size", [28, 30])
@@ -136,7 +141,7 @@ def test_with_equal_embeddings_the_loss_is_the_unets_reconstruction_alone(one_th
     frames, and its gradient reaches the encoder's first stage."""
     torch.manual_seed(0)
     encoder = ENCODERS["small_cnn"](embedding_dim=8, width=4, depth=3)
-    algo = LIFS(decoder="unet")
+    algo = lifs(decoder="unet")
     algo.setup(encoder)
     assert algo.feature_maps and isinstance(algo.modules["decoder"], UNetDecoder)
     video = torch.rand(1, 3, 3, 32, 32)
@@ -162,7 +167,7 @@ def test_the_decoder_setting_and_its_presets():
         config = resolve_layers(PretrainConfig, pretrain_preset(preset, "lifs"))
         assert config.loss.decoder == "unet"
     assert LIFSLossConfig().decoder == "pooled"
-    algo = LIFS()
+    algo = lifs()
     algo.setup(ENCODERS["small_cnn"](width=4, depth=2))
     assert not algo.feature_maps and isinstance(algo.modules["decoder"], FeatureDecoder)
 
@@ -266,7 +271,7 @@ def test_the_unet_runs_in_its_maps_precision_and_the_loss_stays_fp32(one_thread)
     reconstruction the loss sees is fp32 either way, and both agree to bf16 rounding."""
     torch.manual_seed(0)
     encoder = ENCODERS["small_cnn"](embedding_dim=8, width=4, depth=3).eval()
-    algo = LIFS(temperature=1e6, decoder="unet")  # invariance ~ 0: the reconstruction only
+    algo = lifs(temperature=1e6, decoder="unet")  # invariance ~ 0: the reconstruction only
     algo.setup(encoder)
     frames = torch.rand(2, 3, 3, 32, 32)
     batch = VideoBatch(frames, torch.arange(3).repeat(2, 1), torch.tensor([3, 3]))

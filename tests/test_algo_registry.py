@@ -262,3 +262,23 @@ def test_a_tiny_run_of_every_algorithm_gives_a_reward_train_rl_accepts(
     assert reward.render_size == 24
     layer = reward_layer(name, "gripper", run)
     assert layer == {"reward": "learned", "reward_run": str(run)}
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_one_construction_path_and_one_set_of_defaults(name):
+    """Every algorithm takes exactly its loss_config's fields, keyword-only and without
+    defaults of its own (the config's are the only ones), then ``generator``; and the
+    factory builds each the one way, from the validated settings."""
+    import inspect
+
+    cls = ALGORITHMS[name]
+    params = dict(inspect.signature(cls.__init__).parameters)
+    params.pop("self")
+    generator = params.pop("generator")
+    assert generator.kind is inspect.Parameter.KEYWORD_ONLY and generator.default is None
+    assert list(params) == list(cls.loss_config.model_fields), name
+    for param in params.values():
+        assert param.kind is inspect.Parameter.KEYWORD_ONLY, (name, param)
+        assert param.default is inspect.Parameter.empty, (name, param)
+    config = resolve_layers(PretrainConfig, pretrain_preset("cpu", name))
+    assert isinstance(build_algorithm(config), cls)

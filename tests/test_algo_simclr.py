@@ -37,7 +37,7 @@ def test_loss_of_hand_made_views():
     assert swapped == pytest.approx(math.log(1 + (1 + math.e) / 1.0), rel=1e-6)
     assert nt_xent_loss(a, a, 0.1).item() < nt_xent_loss(a, a, 1.0).item()
     with pytest.raises(XirlError, match="two views"):
-        nt_xent_loss(a, a[:1])
+        nt_xent_loss(a, a[:1], 0.1)
 
 
 def test_batches_hold_two_views_augmented_per_frame(tiny_dataset):

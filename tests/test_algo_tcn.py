@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+from pydantic import ValidationError
 from test_algo_registry import (
     algo_config,
     fixed_batch,
@@ -11,6 +12,7 @@ from test_algo_registry import (
     steps_lower_the_loss,
 )
 
+from xirl_core.algos.tcn import TCNLossConfig
 from xirl_core.errors import XirlError
 from xirl_core.losses.tcn import draw_negatives, tcn_loss
 from xirl_core.train import pretrain
@@ -18,6 +20,11 @@ from xirl_core.train import run_folder as rf
 
 # Six unit vectors: frames 0-1 at (1, 0), 2-3 at (0.6, 0.8), 4-5 at (0, 1).
 SIX = torch.tensor([[1.0, 0.0], [1.0, 0.0], [0.6, 0.8], [0.6, 0.8], [0.0, 1.0], [0.0, 1.0]])
+
+
+def settings(**changes) -> dict:
+    """The loss's settings: TCNLossConfig's defaults (the reference's) with ``changes``."""
+    return TCNLossConfig(**changes).model_dump()
 
 
 def test_loss_of_hand_made_embeddings():
@@ -34,13 +41,14 @@ def test_loss_of_hand_made_embeddings():
     mean: 1.6 / 6
     """
     idx = torch.arange(6).unsqueeze(0)
-    loss = tcn_loss(SIX.unsqueeze(0), idx, temperature=4.0)
+    loss = tcn_loss(SIX.unsqueeze(0), idx, **settings(temperature=4.0))
     assert loss.item() == pytest.approx(1.6 / 6, abs=1e-6)
     # The reference's temperature 0.1: every negative is 20 away (no hinge), positives x 40.
-    reference = tcn_loss(SIX.unsqueeze(0), idx, temperature=0.1)
+    reference = tcn_loss(SIX.unsqueeze(0), idx, **settings())
     assert reference.item() == pytest.approx((8 + 8 + 4 + 4) / 6, abs=1e-5)
     # Two videos: the mean over all 12 anchors; unnormalised input is normalised first.
-    both = tcn_loss(torch.stack([SIX, 3 * SIX]), torch.arange(6).repeat(2, 1), temperature=4.0)
+    two = torch.arange(6).repeat(2, 1)
+    both = tcn_loss(torch.stack([SIX, 3 * SIX]), two, **settings(temperature=4.0))
     assert both.item() == pytest.approx(1.6 / 6, abs=1e-6)
 
 
@@ -60,9 +68,12 @@ def test_negatives_are_far_enough_and_seeded():
 
 def test_bad_inputs_are_refused():
     with pytest.raises(XirlError, match="TCN needs embeddings"):
-        tcn_loss(torch.zeros(6, 2), torch.arange(6))
-    with pytest.raises(XirlError, match="temperature > 0"):
-        tcn_loss(SIX.unsqueeze(0), torch.arange(6).unsqueeze(0), temperature=0.0)
+        tcn_loss(torch.zeros(6, 2), torch.arange(6), **settings())
+    # The settings are validated once, by the config.
+    with pytest.raises(ValidationError, match="temperature"):
+        TCNLossConfig(temperature=0.0)
+    with pytest.raises(ValidationError, match=r"neg_radius \(1\) must be at least pos_radius"):
+        TCNLossConfig(pos_radius=2, neg_radius=1)
 
 
 def test_a_training_step_lowers_the_loss(tiny_dataset, one_thread):

@@ -3,20 +3,30 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
+from types import SimpleNamespace
+from typing import Any
 
 import pytest
 import torch
 import torch.nn.functional as F
+from pydantic import ValidationError
 
+from xirl_core.algos.tcc import TCCLossConfig
 from xirl_core.errors import XirlError
-from xirl_core.losses.tcc import LOSS_TYPES, TCCOptions, draw_cycles, tcc_loss
+from xirl_core.losses.tcc import LOSS_TYPES, draw_cycles, tcc_loss
 
 
-def reference_tcc(embs, idxs, lens, o: TCCOptions, cycles=None) -> torch.Tensor:
+def settings(**changes: Any) -> dict[str, Any]:
+    """The loss's settings, validated: TCCLossConfig's defaults (the one set) with the
+    reference's temperature 1.0, which the hand computations below assume."""
+    return TCCLossConfig(**{"temperature": 1.0, **changes}).model_dump()
+
+
+def reference_tcc(embs, idxs, lens, settings: dict[str, Any], cycles=None) -> torch.Tensor:
     """The definition (docs/design/method.md, "The TCC loss"), one cycle (i, j, start
     row) at a time; ``cycles`` defaults to the deterministic set, every row of every
     ordered pair."""
+    o = SimpleNamespace(**settings)
     b, t, d = embs.shape
     if cycles is None:
         cycles = [(i, j, r) for i in range(b) for j in range(b) if i != j for r in range(t)]
@@ -95,16 +105,18 @@ def identical_pair():
 def test_hand_computed_value():
     embs, idxs, lens, beta_far = identical_pair()
     expected = (beta_far * 0.5) ** 2  # mu_0 = beta_far * step 0.5, target 0; row 1 symmetric
-    assert tcc_loss(embs, idxs, lens).item() == pytest.approx(expected, rel=1e-12)
+    assert tcc_loss(embs, idxs, lens, **settings()).item() == pytest.approx(expected, rel=1e-12)
 
 
 def test_hand_computed_value_with_raw_indices():
     # Raw indices: steps are 0 and 1 (not 0 and 0.5), and the video lengths do not enter.
     embs, idxs, lens, beta_far = identical_pair()
     for lens in (torch.tensor([2, 2]), torch.tensor([7, 3])):
-        mse = tcc_loss(embs, idxs, lens, normalize_indices=False)
+        mse = tcc_loss(embs, idxs, lens, **settings(normalize_indices=False))
         assert mse.item() == pytest.approx(beta_far**2, rel=1e-12)
-        huber = tcc_loss(embs, idxs, lens, normalize_indices=False, loss_type="regression_huber")
+        huber = tcc_loss(
+            embs, idxs, lens, **settings(normalize_indices=False, loss_type="regression_huber")
+        )
         assert beta_far > 0.1  # so Huber is in its linear part
         assert huber.item() == pytest.approx(0.1 * (beta_far - 0.05), rel=1e-12)
 
@@ -115,7 +127,8 @@ def test_hand_computed_value_stochastic():
     embs, idxs, lens, beta_far = identical_pair()
     for seed, n in [(0, None), (1, 1), (2, 7)]:
         g = torch.Generator().manual_seed(seed)
-        loss = tcc_loss(embs, idxs, lens, stochastic_matching=True, num_cycles=n, generator=g)
+        o = settings(stochastic_matching=True, num_cycles=n)
+        loss = tcc_loss(embs, idxs, lens, **o, generator=g)
         assert loss.item() == pytest.approx((beta_far * 0.5) ** 2, rel=1e-12)
 
 
@@ -126,22 +139,22 @@ def test_hand_computed_value_stochastic():
 )
 def test_matches_the_slow_reference(loss_type, similarity, normalize, temperature):
     embs, idxs, lens = batch()
-    o = TCCOptions(
+    o = settings(
         loss_type=loss_type,
         similarity=similarity,
         temperature=temperature,
         normalize_embeddings=normalize,
         huber_delta=0.05,
     )
-    fast = tcc_loss(embs, idxs, lens, **asdict(o))
+    fast = tcc_loss(embs, idxs, lens, **o)
     assert fast.item() == pytest.approx(reference_tcc(embs, idxs, lens, o).item(), rel=1e-6)
 
 
 @pytest.mark.parametrize("loss_type", sorted(LOSS_TYPES))
 def test_raw_indices_match_the_slow_reference(loss_type):
     embs, idxs, lens = batch()
-    o = TCCOptions(loss_type=loss_type, normalize_indices=False, huber_delta=2.0)
-    fast = tcc_loss(embs, idxs, lens, **asdict(o))
+    o = settings(loss_type=loss_type, normalize_indices=False, huber_delta=2.0)
+    fast = tcc_loss(embs, idxs, lens, **o)
     assert fast.item() == pytest.approx(reference_tcc(embs, idxs, lens, o).item(), rel=1e-6)
 
 
@@ -154,7 +167,7 @@ def test_stochastic_matches_the_slow_reference_on_the_same_draws(
     loss_type, similarity, normalize, temperature, num_cycles, raw
 ):
     embs, idxs, lens = batch()
-    o = TCCOptions(
+    o = settings(
         loss_type=loss_type,
         similarity=similarity,
         temperature=temperature,
@@ -165,7 +178,7 @@ def test_stochastic_matches_the_slow_reference_on_the_same_draws(
         num_cycles=num_cycles,
     )
     g = torch.Generator().manual_seed(3)
-    fast = tcc_loss(embs, idxs, lens, **asdict(o), generator=g)
+    fast = tcc_loss(embs, idxs, lens, **o, generator=g)
     cycles = replay_cycles(3, 5, num_cycles or 3 * 5, seed=3)
     slow = reference_tcc(embs, idxs, lens, o, cycles=cycles)
     assert fast.item() == pytest.approx(slow.item(), rel=1e-6)
@@ -191,7 +204,8 @@ def test_stochastic_seed_fixes_the_value():
 
     def loss(seed, g=None):
         g = g or torch.Generator().manual_seed(seed)
-        return tcc_loss(embs, idxs, lens, stochastic_matching=True, generator=g).item()
+        o = settings(stochastic_matching=True)
+        return tcc_loss(embs, idxs, lens, **o, generator=g).item()
 
     assert loss(5) == loss(5)
     assert loss(5) != loss(6)
@@ -208,19 +222,13 @@ def test_aligned_videos_score_better_than_shuffled():
     shuffled[1:] = aligned[1:, perm]
     idxs = torch.arange(t).expand(4, t)
     lens = torch.full((4,), t)
-    o = TCCOptions(temperature=0.1)
-    assert tcc_loss(aligned, idxs, lens, **asdict(o)) < 0.5 * tcc_loss(
-        shuffled, idxs, lens, **asdict(o)
-    )
+    o = settings(temperature=0.1)
+    assert tcc_loss(aligned, idxs, lens, **o) < 0.5 * tcc_loss(shuffled, idxs, lens, **o)
     # Stochastic too, on the same draws for both (the shuffle keeps video 0 as is).
-    o = TCCOptions(temperature=0.1, stochastic_matching=True, num_cycles=200)
+    o = settings(temperature=0.1, stochastic_matching=True, num_cycles=200)
     for seed in range(3):
-        good = tcc_loss(
-            aligned, idxs, lens, **asdict(o), generator=torch.Generator().manual_seed(seed)
-        )
-        bad = tcc_loss(
-            shuffled, idxs, lens, **asdict(o), generator=torch.Generator().manual_seed(seed)
-        )
+        good = tcc_loss(aligned, idxs, lens, **o, generator=torch.Generator().manual_seed(seed))
+        bad = tcc_loss(shuffled, idxs, lens, **o, generator=torch.Generator().manual_seed(seed))
         assert good < 0.5 * bad
 
 
@@ -229,7 +237,7 @@ def test_gradient_flows_to_every_embedding():
     embs.requires_grad_(True)
     for loss_type in LOSS_TYPES:
         embs.grad = None
-        tcc_loss(embs, idxs, lens, loss_type=loss_type).backward()
+        tcc_loss(embs, idxs, lens, **settings(loss_type=loss_type)).backward()
         assert torch.isfinite(embs.grad).all() and (embs.grad.abs().sum(-1) > 0).all()
 
 
@@ -240,9 +248,8 @@ def test_stochastic_gradients_are_finite_and_reach_every_embedding(loss_type):
     embs, idxs, lens = batch(dtype=torch.float32)
     embs.requires_grad_(True)
     g = torch.Generator().manual_seed(0)
-    loss = tcc_loss(
-        embs, idxs, lens, stochastic_matching=True, loss_type=loss_type, num_cycles=200, generator=g
-    )
+    o = settings(stochastic_matching=True, loss_type=loss_type, num_cycles=200)
+    loss = tcc_loss(embs, idxs, lens, **o, generator=g)
     loss.backward()
     assert torch.isfinite(loss) and torch.isfinite(embs.grad).all()
     assert (embs.grad.abs().sum(-1) > 0).all()
@@ -251,8 +258,7 @@ def test_stochastic_gradients_are_finite_and_reach_every_embedding(loss_type):
         zeros,
         torch.arange(3).expand(2, 3),
         torch.tensor([3, 3]),
-        stochastic_matching=True,
-        loss_type=loss_type,
+        **settings(stochastic_matching=True, loss_type=loss_type),
         generator=g,
     ).backward()
     assert torch.isfinite(zeros.grad).all()
@@ -260,40 +266,50 @@ def test_stochastic_gradients_are_finite_and_reach_every_embedding(loss_type):
 
 def test_identical_embeddings_have_finite_gradients():
     embs = torch.zeros(2, 3, 4, requires_grad=True)
-    tcc_loss(embs, torch.arange(3).expand(2, 3), torch.tensor([3, 3])).backward()
+    tcc_loss(embs, torch.arange(3).expand(2, 3), torch.tensor([3, 3]), **settings()).backward()
     assert torch.isfinite(embs.grad).all()
 
 
-def test_the_algorithm_passes_its_options_and_generator():
+def test_the_algorithm_passes_its_settings_and_generator():
     from xirl_core.algos.base import VideoBatch
     from xirl_core.algos.tcc import TCC
 
     embs, idxs, lens = batch()
     vb = VideoBatch(frames=torch.zeros(3, 5, 3, 2, 2), frame_idxs=idxs, num_frames=lens)
-    o = TCCOptions(loss_type="classification", stochastic_matching=True, num_cycles=9)
-    got = TCC(o, generator=torch.Generator().manual_seed(4))._loss(embs, vb)
-    want = tcc_loss(embs, idxs, lens, **asdict(o), generator=torch.Generator().manual_seed(4))
+    o = settings(loss_type="classification", stochastic_matching=True, num_cycles=9)
+    got = TCC(**o, generator=torch.Generator().manual_seed(4))._loss(embs, vb)
+    want = tcc_loss(embs, idxs, lens, **o, generator=torch.Generator().manual_seed(4))
     assert got.item() == want.item()
-    assert TCC(TCCOptions())._loss(embs, vb).item() == tcc_loss(embs, idxs, lens).item()
+    defaults = TCCLossConfig().model_dump()  # the one set of defaults: temperature 0.1
+    assert defaults["temperature"] == 0.1
+    assert TCC(**defaults)._loss(embs, vb).item() == tcc_loss(embs, idxs, lens, **defaults).item()
 
 
 def test_bad_shapes_and_names_are_refused():
     embs, idxs, lens = batch()
     with pytest.raises(XirlError, match=r"TCC needs embeddings \(B >= 2, T, D\), got \(1, 5, 4\)"):
-        tcc_loss(embs[:1], idxs[:1], lens[:1])
+        tcc_loss(embs[:1], idxs[:1], lens[:1], **settings())
     with pytest.raises(XirlError, match="must be"):
-        tcc_loss(embs, idxs[:, :2], lens)
-    with pytest.raises(XirlError, match="unknown TCC similarity 'dot'"):
-        tcc_loss(embs, idxs, lens, similarity="dot")
-    with pytest.raises(XirlError, match="loss type 'mse'"):
-        tcc_loss(embs, idxs, lens, loss_type="mse")
-    for temperature in (0.0, -1.0, float("nan")):
-        with pytest.raises(XirlError, match="temperature must be > 0"):
-            tcc_loss(embs, idxs, lens, temperature=temperature)
+        tcc_loss(embs, idxs[:, :2], lens, **settings())
+    with pytest.raises(XirlError, match="unknown TCC similarity 'dot'; known: l2, cosine"):
+        tcc_loss(embs, idxs, lens, **{**settings(), "similarity": "dot"})
+    with pytest.raises(XirlError, match="unknown TCC loss type 'mse'; known: regression_mse"):
+        tcc_loss(embs, idxs, lens, **{**settings(), "loss_type": "mse"})
 
 
-@pytest.mark.parametrize("num_cycles", [0, -3, 2.5, True])
-def test_bad_num_cycles_is_refused(num_cycles):
-    embs, idxs, lens = batch()
-    with pytest.raises(XirlError, match=r"num_cycles must be an integer >= 1 \(or None\), got"):
-        tcc_loss(embs, idxs, lens, stochastic_matching=True, num_cycles=num_cycles)
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("temperature", 0.0),
+        ("temperature", -1.0),
+        ("temperature", float("nan")),
+        ("num_cycles", 0),
+        ("num_cycles", -3),
+        ("num_cycles", 2.5),
+        ("loss_type", "mse"),
+        ("similarity", "dot"),
+    ],
+)
+def test_bad_settings_are_refused_once_by_the_config(key, value):
+    with pytest.raises(ValidationError, match=key):
+        TCCLossConfig(**{key: value})

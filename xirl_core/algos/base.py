@@ -30,7 +30,7 @@ their parameters with the encoder's and keeps their state in the checkpoint.
 from __future__ import annotations
 
 import abc
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -79,18 +79,15 @@ class Algorithm(abc.ABC):
     augment_per_frame: ClassVar[bool] = False
     reward_kind: ClassVar[str] = "goal_distance"  # a key of xirl_core.reward.REWARD_KINDS
 
-    def __init__(self, generator: torch.Generator | None = None) -> None:
+    def __init__(self, *, generator: torch.Generator | None = None) -> None:
+        """A subclass takes its ``loss_config`` fields as keyword-only arguments without
+        defaults, then ``generator``: one way to build every algorithm, from settings
+        validated once, with one set of defaults, the config's
+        (``cls(**config.loss.model_dump(), generator=g)``, ``xirl_core.train.factory``)."""
         # Draws of a stochastic loss (None: torch's global generator); the trainer
         # checkpoints it. State that advances with every batch, not a setting.
         self.generator = generator
         self.modules = nn.ModuleDict()
-
-    @classmethod
-    def from_settings(
-        cls, settings: Mapping[str, Any], generator: torch.Generator | None = None
-    ) -> Algorithm:
-        """The algorithm with its ``loss_config`` fields as plain keyword arguments."""
-        return cls(**settings, generator=generator)
 
     def setup(self, encoder: nn.Module) -> None:  # noqa: B027 (a hook; default: nothing)
         """Build the algorithm's own modules for ``encoder`` (its ``feature_dim``,

@@ -30,9 +30,6 @@ class GoalClassifier(Algorithm):
         "cpu": {"data": {"frames_per_video": 15}},
     }
 
-    def __init__(self, generator: torch.Generator | None = None) -> None:
-        super().__init__(generator)
-
     def _loss(
         self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
     ) -> torch.Tensor:

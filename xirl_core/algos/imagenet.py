@@ -33,9 +33,6 @@ class ImageNet(Algorithm):
     required_model = {"encoder": "resnet18", "init": "imagenet", "embedding_dim": None}
     presets = {"paper": _PRESET, "cpu": _PRESET}
 
-    def __init__(self, generator: torch.Generator | None = None) -> None:
-        super().__init__(generator)
-
     def _loss(
         self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
     ) -> torch.Tensor:

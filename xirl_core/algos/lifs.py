@@ -180,14 +180,15 @@ class LIFS(Algorithm):
 
     def __init__(
         self,
-        temperature: float = 0.1,
-        reconstruction_weight: float = 1.0,
-        reconstruction_size: int = 28,
-        decoder_width: int = 32,
-        decoder: str = "pooled",
+        *,
+        temperature: float,
+        reconstruction_weight: float,
+        reconstruction_size: int,
+        decoder_width: int,
+        decoder: str,
         generator: torch.Generator | None = None,
     ) -> None:
-        super().__init__(generator)
+        super().__init__(generator=generator)
         self.temperature = temperature
         self.reconstruction_weight = reconstruction_weight
         self.reconstruction_size = reconstruction_size

@@ -42,8 +42,8 @@ class SimCLR(Algorithm):
         "cpu": {"data": {"videos_per_batch": 8, "frames_per_video": 8}},
     }
 
-    def __init__(self, temperature: float = 0.1, generator: torch.Generator | None = None) -> None:
-        super().__init__(generator)
+    def __init__(self, *, temperature: float, generator: torch.Generator | None = None) -> None:
+        super().__init__(generator=generator)
         self.temperature = temperature
 
     def _loss(

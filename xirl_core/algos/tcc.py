@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import asdict
-from typing import Annotated, Any
+from typing import Annotated
 
 import torch
 from pydantic import Field
 
 from xirl_core.algos.base import Algorithm, VideoBatch
 from xirl_core.config.pretrain import LossConfig, registry_name
-from xirl_core.losses.tcc import LOSS_TYPES, SIMILARITIES, TCCOptions, tcc_loss
+from xirl_core.losses.tcc import LOSS_TYPES, SIMILARITIES, tcc_loss
 
 
 class TCCLossConfig(LossConfig):
@@ -55,9 +53,9 @@ class TCCLossConfig(LossConfig):
 class TCC(Algorithm):
     """TCC as XIRL trains it (docs/design/method.md, "The TCC loss"; deterministic by default).
 
+    The settings are ``TCCLossConfig``'s fields, passed on to ``tcc_loss``.
     ``generator`` feeds the cycle draws of stochastic matching (``None``: torch's
-    global generator); it is kept here, not in ``TCCOptions``, because it is state
-    that advances with every batch, not a setting."""
+    global generator): state that advances with every batch, not a setting."""
 
     name = "tcc"
     frame_sampler = "uniform"
@@ -74,23 +72,38 @@ class TCC(Algorithm):
         },
     }
 
-    def __init__(self, options: TCCOptions, generator: torch.Generator | None = None) -> None:
-        super().__init__(generator)
-        self.options = options
-
-    @classmethod
-    def from_settings(
-        cls, settings: Mapping[str, Any], generator: torch.Generator | None = None
-    ) -> TCC:
-        return cls(TCCOptions(**settings), generator)
+    def __init__(
+        self,
+        *,
+        loss_type: str,
+        similarity: str,
+        temperature: float,
+        normalize_embeddings: bool,
+        variance_lambda: float,
+        huber_delta: float,
+        label_smoothing: float,
+        stochastic_matching: bool,
+        num_cycles: int | None,
+        normalize_indices: bool,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__(generator=generator)
+        self.settings = {
+            "loss_type": loss_type,
+            "similarity": similarity,
+            "temperature": temperature,
+            "normalize_embeddings": normalize_embeddings,
+            "variance_lambda": variance_lambda,
+            "huber_delta": huber_delta,
+            "label_smoothing": label_smoothing,
+            "stochastic_matching": stochastic_matching,
+            "num_cycles": num_cycles,
+            "normalize_indices": normalize_indices,
+        }
 
     def _loss(
         self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
     ) -> torch.Tensor:
         return tcc_loss(
-            embs,
-            batch.frame_idxs,
-            batch.num_frames,
-            **asdict(self.options),
-            generator=self.generator,
+            embs, batch.frame_idxs, batch.num_frames, **self.settings, generator=self.generator
         )

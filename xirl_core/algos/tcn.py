@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import torch
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from xirl_core.algos.base import Algorithm, VideoBatch
 from xirl_core.config.pretrain import LossConfig
@@ -35,6 +33,14 @@ class TCNLossConfig(LossConfig):
         True, description="Unit-normalise embeddings inside the loss (reference: yes)."
     )
 
+    @model_validator(mode="after")
+    def _negatives_beyond_positives(self) -> TCNLossConfig:
+        if self.neg_radius < self.pos_radius:
+            raise ValueError(
+                f"neg_radius ({self.neg_radius}) must be at least pos_radius ({self.pos_radius})"
+            )
+        return self
+
 
 class TCN(Algorithm):
     """One contiguous window of T frames per video; ``tcn_loss`` within each video.
@@ -49,12 +55,28 @@ class TCN(Algorithm):
         "cpu": {"data": {"frames_per_video": 40}},
     }
 
-    def __init__(self, generator: torch.Generator | None = None, **options: Any) -> None:
-        """``options``: ``TCNLossConfig`` fields (its defaults for those left out)."""
-        super().__init__(generator)
-        self.options = TCNLossConfig(**options).to_dict()
+    def __init__(
+        self,
+        *,
+        pos_radius: int,
+        neg_radius: int,
+        num_negatives: int,
+        temperature: float,
+        margin: float,
+        normalize_embeddings: bool,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__(generator=generator)
+        self.settings = {
+            "pos_radius": pos_radius,
+            "neg_radius": neg_radius,
+            "num_negatives": num_negatives,
+            "temperature": temperature,
+            "margin": margin,
+            "normalize_embeddings": normalize_embeddings,
+        }
 
     def _loss(
         self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
     ) -> torch.Tensor:
-        return tcn_loss(embs, batch.frame_idxs, **self.options, generator=self.generator)
+        return tcn_loss(embs, batch.frame_idxs, **self.settings, generator=self.generator)

@@ -3,13 +3,12 @@
 from xirl_core.losses.goal_classifier import goal_classifier_loss
 from xirl_core.losses.lifs import invariance_loss, lifs_loss
 from xirl_core.losses.simclr import nt_xent_loss
-from xirl_core.losses.tcc import LOSS_TYPES, SIMILARITIES, TCCOptions, tcc_loss
+from xirl_core.losses.tcc import LOSS_TYPES, SIMILARITIES, tcc_loss
 from xirl_core.losses.tcn import tcn_loss
 
 __all__ = [
     "LOSS_TYPES",
     "SIMILARITIES",
-    "TCCOptions",
     "goal_classifier_loss",
     "invariance_loss",
     "lifs_loss",

@@ -22,12 +22,10 @@ import torch.nn.functional as F
 from xirl_core.errors import XirlError
 
 
-def invariance_loss(embs: torch.Tensor, temperature: float = 0.1) -> torch.Tensor:
+def invariance_loss(embs: torch.Tensor, temperature: float) -> torch.Tensor:
     """Mean over t and pairs i < j of ||embs[i, t] - embs[j, t]||^2 / temperature."""
     if embs.ndim != 3 or embs.shape[0] < 2:
         raise XirlError(f"LIFS needs embeddings (B >= 2, T, D), got {tuple(embs.shape)}")
-    if not temperature > 0:
-        raise XirlError(f"LIFS temperature must be > 0, got {temperature!r}")
     i, j = torch.triu_indices(embs.shape[0], embs.shape[0], offset=1, device=embs.device)
     return ((embs[i] - embs[j]) ** 2).sum(-1).mean() / temperature
 
@@ -37,11 +35,11 @@ def lifs_loss(
     reconstruction: torch.Tensor,
     target: torch.Tensor,
     *,
-    temperature: float = 0.1,
-    reconstruction_weight: float = 1.0,
+    temperature: float,
+    reconstruction_weight: float,
 ) -> torch.Tensor:
     """``invariance_loss(embs)`` + weight * MSE of ``reconstruction`` against ``target``
-    (any equal shapes, e.g. (B * T, 3, 28, 28))."""
+    (any equal shapes, e.g. (B * T, 3, 28, 28)); the settings are ``LIFSLossConfig``'s."""
     if reconstruction.shape != target.shape:
         raise XirlError(
             f"reconstruction {tuple(reconstruction.shape)} and target "

@@ -18,15 +18,14 @@ import torch.nn.functional as F
 from xirl_core.errors import XirlError
 
 
-def nt_xent_loss(a: torch.Tensor, b: torch.Tensor, temperature: float = 0.1) -> torch.Tensor:
-    """NT-Xent of two views (N, D) and (N, D), row k of each the same frame."""
+def nt_xent_loss(a: torch.Tensor, b: torch.Tensor, temperature: float) -> torch.Tensor:
+    """NT-Xent of two views (N, D) and (N, D), row k of each the same frame (the
+    temperature is ``SimCLRLossConfig``'s, validated there)."""
     if a.ndim != 2 or a.shape != b.shape or a.shape[0] < 1:
         raise XirlError(
             f"NT-Xent needs two views (N, D) of equal shape, got {tuple(a.shape)} and "
             f"{tuple(b.shape)}"
         )
-    if not temperature > 0:
-        raise XirlError(f"NT-Xent temperature must be > 0, got {temperature!r}")
     n = a.shape[0]
     z = F.normalize(torch.cat([a, b]), dim=-1)
     sim = z @ z.T / temperature

@@ -40,33 +40,12 @@ mu = beta @ steps_i, the predicted time of the cycle's return:
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
 
 from xirl_core.errors import XirlError
 from xirl_core.registry import Registry
-
-
-@dataclass(frozen=True)
-class TCCOptions:
-    """The loss's settings, plain values (defaults: the X-MAGICAL values, docs/design/method.md).
-
-    The fields are exactly ``tcc_loss``'s keyword arguments (less ``generator``, which
-    is state, not a setting), so ``tcc_loss(e, i, n, **dataclasses.asdict(opts))``
-    works. New fields go at the end so positional construction keeps its meaning."""
-
-    loss_type: str = "regression_mse"
-    similarity: str = "l2"
-    temperature: float = 1.0
-    normalize_embeddings: bool = False
-    variance_lambda: float = 0.001
-    huber_delta: float = 0.1
-    label_smoothing: float = 0.1
-    stochastic_matching: bool = False
-    normalize_indices: bool = True
-    num_cycles: int | None = None  # stochastic only; None: B*T
 
 
 def neg_squared_l2(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
@@ -104,40 +83,54 @@ def _predicted_time(
 
 
 def regression_mse(
-    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, opts: TCCOptions
+    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, **_: float
 ) -> torch.Tensor:
     _, mu, target = _predicted_time(logits, steps, labels)
     return F.mse_loss(mu, target)
 
 
 def regression_mse_var(
-    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, opts: TCCOptions
+    logits: torch.Tensor,
+    steps: torch.Tensor,
+    labels: torch.Tensor,
+    *,
+    variance_lambda: float,
+    **_: float,
 ) -> torch.Tensor:
     beta, mu, target = _predicted_time(logits, steps, labels)
     var = (beta * (steps - mu.unsqueeze(-1)) ** 2).sum(-1)
     log_var = var.clamp_min(1e-12).log()
-    return (torch.exp(-log_var) * (target - mu) ** 2 + opts.variance_lambda * log_var).mean()
+    return (torch.exp(-log_var) * (target - mu) ** 2 + variance_lambda * log_var).mean()
 
 
 def regression_huber(
-    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, opts: TCCOptions
+    logits: torch.Tensor,
+    steps: torch.Tensor,
+    labels: torch.Tensor,
+    *,
+    huber_delta: float,
+    **_: float,
 ) -> torch.Tensor:
     _, mu, target = _predicted_time(logits, steps, labels)
-    return F.huber_loss(mu, target, delta=opts.huber_delta)
+    return F.huber_loss(mu, target, delta=huber_delta)
 
 
 def classification(
-    logits: torch.Tensor, steps: torch.Tensor, labels: torch.Tensor, opts: TCCOptions
+    logits: torch.Tensor,
+    steps: torch.Tensor,
+    labels: torch.Tensor,
+    *,
+    label_smoothing: float,
+    **_: float,
 ) -> torch.Tensor:
-    return F.cross_entropy(logits, labels, label_smoothing=opts.label_smoothing)
+    return F.cross_entropy(logits, labels, label_smoothing=label_smoothing)
 
 
 # name -> loss(logits (N, T), steps of each cycle's video i (N, T), start frames (N,),
-# options) -> scalar mean over the N cycles. Both matching modes flatten their cycles to
+# *, variance_lambda, huber_delta, label_smoothing: each takes the weights it uses) ->
+# scalar mean over the N cycles. Both matching modes flatten their cycles to
 # this one layout, so a loss type is written once.
-LOSS_TYPES: Registry[
-    Callable[[torch.Tensor, torch.Tensor, torch.Tensor, TCCOptions], torch.Tensor]
-] = Registry(
+LOSS_TYPES: Registry[Callable[..., torch.Tensor]] = Registry(
     "TCC loss type",
     {
         "regression_mse": regression_mse,
@@ -178,23 +171,25 @@ def tcc_loss(
     frame_idxs: torch.Tensor,
     video_lens: torch.Tensor,
     *,
-    stochastic_matching: bool = False,
-    loss_type: str = "regression_mse",
-    similarity: str = "l2",
-    temperature: float = 1.0,
-    normalize_embeddings: bool = False,
-    normalize_indices: bool = True,
-    variance_lambda: float = 0.001,
-    huber_delta: float = 0.1,
-    label_smoothing: float = 0.1,
-    num_cycles: int | None = None,
+    loss_type: str,
+    similarity: str,
+    temperature: float,
+    normalize_embeddings: bool,
+    variance_lambda: float,
+    huber_delta: float,
+    label_smoothing: float,
+    stochastic_matching: bool,
+    num_cycles: int | None,
+    normalize_indices: bool,
     generator: torch.Generator | None = None,
 ) -> torch.Tensor:
     """Mean TCC loss of embeddings (B, T, D) of frames ``frame_idxs`` (B, T) of videos
     with ``video_lens`` (B,) frames each (see the module docstring for the settings).
 
-    ``num_cycles`` and ``generator`` only matter with ``stochastic_matching``; the
-    deterministic loss uses no randomness at all."""
+    The settings are ``TCCLossConfig``'s fields, validated there (their one set of
+    defaults and bounds: ``tcc_loss(e, i, n, **TCCLossConfig().model_dump())``); here
+    only the names are looked up. ``num_cycles`` (None: B*T) and ``generator`` only
+    matter with ``stochastic_matching``; the deterministic loss uses no randomness."""
     if embs.ndim != 3 or embs.shape[0] < 2:
         raise XirlError(f"TCC needs embeddings (B >= 2, T, D), got {tuple(embs.shape)}")
     if tuple(frame_idxs.shape) != tuple(embs.shape[:2]) or video_lens.shape != embs.shape[:1]:
@@ -204,24 +199,11 @@ def tcc_loss(
         )
     sim_fn, per_dim = SIMILARITIES.get(similarity)
     score = LOSS_TYPES.get(loss_type)
-    if not temperature > 0:  # also refuses nan
-        raise XirlError(f"TCC temperature must be > 0, got {temperature!r}")
-    if num_cycles is not None and (
-        isinstance(num_cycles, bool) or not isinstance(num_cycles, int) or num_cycles < 1
-    ):
-        raise XirlError(f"TCC num_cycles must be an integer >= 1 (or None), got {num_cycles!r}")
-    opts = TCCOptions(
-        loss_type=loss_type,
-        similarity=similarity,
-        temperature=temperature,
-        normalize_embeddings=normalize_embeddings,
-        variance_lambda=variance_lambda,
-        huber_delta=huber_delta,
-        label_smoothing=label_smoothing,
-        stochastic_matching=stochastic_matching,
-        normalize_indices=normalize_indices,
-        num_cycles=num_cycles,
-    )
+    weights = {
+        "variance_lambda": variance_lambda,
+        "huber_delta": huber_delta,
+        "label_smoothing": label_smoothing,
+    }
 
     b, t, d = embs.shape
     if normalize_embeddings:
@@ -242,7 +224,7 @@ def tcc_loss(
         query = embs[i, start].unsqueeze(-2)  # (N, 1, D): each cycle's start frame
         alpha = sim(query, emb_j).softmax(dim=-1)  # (N, 1, T)
         logits = sim(alpha @ emb_j, emb_i).squeeze(-2)  # (N, T)
-        return score(logits, steps[i], start, opts)
+        return score(logits, steps[i], start, **weights)
 
     i, j = torch.nonzero(~torch.eye(b, dtype=torch.bool, device=embs.device), as_tuple=True)
     emb_i, emb_j = embs[i], embs[j]  # (P, T, D), P = B(B-1) ordered pairs
@@ -252,4 +234,4 @@ def tcc_loss(
     # Flatten to P*T cycles: row r of pair k scores against steps[i_k] with label r.
     row_steps = steps[i].unsqueeze(-2).expand(p, t, t).reshape(p * t, t)
     labels = torch.arange(t, device=embs.device).repeat(p)
-    return score(logits.reshape(p * t, t), row_steps, labels, opts)
+    return score(logits.reshape(p * t, t), row_steps, labels, **weights)

@@ -59,24 +59,20 @@ def tcn_loss(
     embs: torch.Tensor,
     frame_idxs: torch.Tensor,
     *,
-    pos_radius: int = 1,
-    neg_radius: int = 4,
-    num_negatives: int = 2,
-    temperature: float = 0.1,
-    margin: float = 1.0,
-    normalize_embeddings: bool = True,
+    pos_radius: int,
+    neg_radius: int,
+    num_negatives: int,
+    temperature: float,
+    margin: float,
+    normalize_embeddings: bool,
     generator: torch.Generator | None = None,
 ) -> torch.Tensor:
-    """Mean TCN loss of embeddings (B, T, D) of frames ``frame_idxs`` (B, T)."""
+    """Mean TCN loss of embeddings (B, T, D) of frames ``frame_idxs`` (B, T). The
+    settings are ``TCNLossConfig``'s fields, validated (and defaulted) there."""
     if embs.ndim != 3 or tuple(frame_idxs.shape) != tuple(embs.shape[:2]):
         raise XirlError(
             f"TCN needs embeddings (B, T, D) and frame_idxs (B, T), got "
             f"{tuple(embs.shape)} and {tuple(frame_idxs.shape)}"
-        )
-    if not temperature > 0 or pos_radius < 1 or neg_radius < pos_radius or num_negatives < 1:
-        raise XirlError(
-            "TCN needs temperature > 0, pos_radius >= 1, neg_radius >= pos_radius and "
-            f"num_negatives >= 1, got {temperature}, {pos_radius}, {neg_radius}, {num_negatives}"
         )
     if normalize_embeddings:
         embs = F.normalize(embs, dim=-1)

@@ -70,7 +70,7 @@ def init_weights_note(encoder: str, init_weights: str) -> str:
 def build_algorithm(config: PretrainConfig, generator: torch.Generator | None = None) -> Algorithm:
     """``generator`` feeds a stochastic loss's draws (the trainer checkpoints it). The
     algorithm's own modules (``Algorithm.setup``) are the caller's to build."""
-    return ALGORITHMS[config.algo].from_settings(config.loss.to_dict(), generator=generator)
+    return ALGORITHMS[config.algo](**config.loss.model_dump(), generator=generator)
 
 
 def build_augment(augment: AugmentConfig) -> VideoAugment:
