@@ -21,9 +21,10 @@ from test_algo_registry import (
 )
 
 from xirl_core.algos.base import VideoBatch
-from xirl_core.algos.lifs import DECODERS, LIFS, FeatureDecoder, LIFSLossConfig, UNetDecoder
+from xirl_core.algos.lifs import DECODERS, LIFS, FeatureDecoder, UNetDecoder
 from xirl_core.config.base import flatten
 from xirl_core.config.layers import resolve_layers
+from xirl_core.config.losses import LIFSLossConfig
 from xirl_core.config.pretrain import RESUMABLE_FIELDS, PretrainConfig, pretrain_preset
 from xirl_core.errors import RunError, XirlError
 from xirl_core.losses.lifs import invariance_loss, lifs_loss

@@ -12,7 +12,7 @@ from test_algo_registry import (
     steps_lower_the_loss,
 )
 
-from xirl_core.algos.tcn import TCNLossConfig
+from xirl_core.config.losses import TCNLossConfig
 from xirl_core.errors import XirlError
 from xirl_core.losses.tcn import draw_negatives, tcn_loss
 from xirl_core.train import pretrain

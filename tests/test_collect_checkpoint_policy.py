@@ -26,8 +26,9 @@ from xirl_cli.main import app
 from xirl_core.config import CollectConfig
 from xirl_core.config.rl import RLConfig
 from xirl_core.data import collect_dataset, list_videos
+from xirl_core.data.collect import resolve_policy
 from xirl_core.data.seeding import attempt_seeds
-from xirl_core.errors import CollectError
+from xirl_core.errors import CollectError, RunError
 from xirl_core.rl import make_agent, make_rl_env, train_sac
 from xirl_core.rl.policy_player import load_checkpoint_policy, locate_checkpoint
 
@@ -64,6 +65,7 @@ def stacked(states: np.ndarray, t: int, k: int = FRAME_STACK) -> np.ndarray:
 
 
 def tiny(out: Path, run: Path, **overrides) -> CollectConfig:
+    """A small collect of ``run``'s policy, resolved as the command does (once)."""
     base = dict(
         policy=f"checkpoint:{run}",
         num_demos=3,
@@ -73,7 +75,7 @@ def tiny(out: Path, run: Path, **overrides) -> CollectConfig:
         max_attempts=2,
         valid_fraction=0.0,
     )
-    return CollectConfig(**{**base, **overrides})
+    return resolve_policy(CollectConfig(**{**base, **overrides}))[0]
 
 
 def replay_solved(run: Path, seed: int, demo: int, attempt: int, max_steps: int) -> bool:
@@ -129,10 +131,14 @@ def test_run_folder_checkpoints_folder_or_file(run, where):
     )
     ckpt = locate_checkpoint(path)
     assert ckpt.run_dir == run.resolve() and ckpt.embodiment == "longstick"
-    cfg = CollectConfig(policy=f"checkpoint:{path}")
+    given = CollectConfig(policy=f"checkpoint:{path}")  # validation reads no file
+    assert given.policy == f"checkpoint:{path}" and len(given.embodiments) == 4
+    cfg, found = resolve_policy(given)  # the command's up-front check
+    assert found == ckpt
     assert cfg.policy == f"checkpoint:{run.resolve() / 'checkpoints' / 'latest.pt'}"
     assert cfg.embodiments == ["longstick"]  # the run's, by default
     assert CollectConfig.from_yaml(cfg.to_yaml()) == cfg
+    assert resolve_policy(cfg) == (cfg, ckpt)
 
 
 # -- collecting ----------------------------------------------------------------------------
@@ -195,8 +201,27 @@ def test_a_retrained_checkpoint_is_not_mixed_into_a_dataset(tmp_path, run):
 
 def test_embodiment_is_checked_again_when_changed_later(tmp_path, run):
     cfg = tiny(tmp_path / "ds", run)
-    with pytest.raises(ValidationError, match="can collect longstick only"):
-        CollectConfig(**{**cfg.to_dict(), "embodiments": ["longstick", "gripper"]})
+    changed = CollectConfig(**{**cfg.to_dict(), "embodiments": ["longstick", "gripper"]})
+    with pytest.raises(CollectError, match="can collect longstick only"):
+        resolve_policy(changed)
+    with pytest.raises(CollectError, match="can collect longstick only"):
+        collect_dataset(changed)
+    assert not (cfg.out / "dataset.json").exists()
+
+
+def test_validation_reads_no_file(tmp_path):
+    """The config checks a checkpoint policy's form only; the file checks are the
+    command's, once (resolve_policy)."""
+    missing = tmp_path / "nope"
+    cfg = CollectConfig(policy=f"checkpoint:{missing}", embodiments="gripper")
+    assert cfg.policy == f"checkpoint:{missing}"
+    with pytest.raises(ValidationError, match="checkpoint:PATH needs a path"):
+        CollectConfig(policy="checkpoint: ")
+    with pytest.raises(RunError, match="does not exist"):
+        resolve_policy(cfg)
+    with pytest.raises(ValueError, match="need its policy_sha256"):
+        cfg.generator_settings()
+    assert cfg.generator_settings("ab")["policy_sha256"] == "ab"
 
 
 # -- errors: one line from the CLI ---------------------------------------------------------

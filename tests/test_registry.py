@@ -76,3 +76,43 @@ def test_help_texts():
     assert reg.spoken("and", names=["plum", "pear"]) == "plum and pear (the green one)"
     assert spoken_list(["a"]) == "a" and spoken_list([]) == "" and spoken_list("ab") == "a or b"
     assert spoken_list("abc", None) == "a, b, c" and reg.spoken(None, names=["plum"]) == "plum"
+
+
+def test_implemented_by_takes_the_names_and_refuses_a_mismatch():
+    names = Registry.of_names("colour", ("red", "blue"), aliases={"rouge": "red"})
+    impl = names.implemented_by({"blue": 2, "red": 1}, error=RewardError)
+    assert impl.names() == ("red", "rouge", "blue") and impl.get("rouge") == 1
+    with pytest.raises(RewardError, match="unknown colour 'green'"):
+        impl.get("green")
+    with pytest.raises(ValueError, match="missing: blue; not named: green"):
+        names.implemented_by({"red": 1, "green": 3})
+
+
+def test_every_implementation_registry_has_exactly_its_configs_names():
+    """The configs validate against names registries (no torch); the implementations
+    are built from them, so the two list the same names, aliases and order."""
+    from xirl_core.algos import ALGORITHMS
+    from xirl_core.config.algorithms import ALGORITHM_SETTINGS
+    from xirl_core.config.fields import DISTANCE_NAMES
+    from xirl_core.config.losses import TCC_LOSS_TYPES, TCC_SIMILARITIES
+    from xirl_core.config.pretrain import ENCODER_NAMES
+    from xirl_core.config.rl import REWARD_KIND_NAMES
+    from xirl_core.losses.tcc import LOSS_TYPES, SIMILARITIES
+    from xirl_core.models.encoders import ENCODERS
+    from xirl_core.reward.distances import DISTANCES
+    from xirl_core.rl.rewards import REWARDS
+
+    pairs = [
+        (ALGORITHM_SETTINGS, ALGORITHMS),
+        (ENCODER_NAMES, ENCODERS),
+        (REWARD_KIND_NAMES, REWARDS),
+        (DISTANCE_NAMES, DISTANCES),
+        (TCC_LOSS_TYPES, LOSS_TYPES),
+        (TCC_SIMILARITIES, SIMILARITIES),
+    ]
+    for names, members in pairs:
+        assert names.names() == members.names() and names.kind == members.kind
+    for name, cls in ALGORITHMS.items():  # each class carries its config-side settings
+        settings = ALGORITHM_SETTINGS[name]
+        assert cls.loss_config is settings.loss_config and cls.trains == settings.trains
+        assert cls.presets is settings.presets and cls.required_model is settings.required_model

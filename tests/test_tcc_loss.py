@@ -11,7 +11,7 @@ import torch
 import torch.nn.functional as F
 from pydantic import ValidationError
 
-from xirl_core.algos.tcc import TCCLossConfig
+from xirl_core.config.losses import TCCLossConfig
 from xirl_core.errors import XirlError
 from xirl_core.losses.tcc import LOSS_TYPES, draw_cycles, tcc_loss
 

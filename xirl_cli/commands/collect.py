@@ -8,11 +8,13 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
-from xirl_cli.errors import user_errors
+from xirl_cli.errors import fail, user_errors
 from xirl_cli.options import field_option, given
 from xirl_cli.progress import RunProgress
 from xirl_core.config import CollectConfig
 from xirl_core.data import CollectSummary, DemoEvent, collect_dataset
+from xirl_core.data.collect import resolve_policy
+from xirl_core.errors import XirlError
 
 C = CollectConfig
 EXIT_INTERRUPTED = 130  # the shell's convention for a run ended by SIGINT (128 + 2)
@@ -115,9 +117,13 @@ def collect(
             ),
             overwrite=overwrite,
         )
+        try:  # the checkpoint of a checkpoint policy, found once
+            config, checkpoint = resolve_policy(config)
+        except XirlError as exc:
+            fail(f"invalid --policy {config.policy!r}: {exc}")
         progress = CollectProgress(config, Console(stderr=True))
         try:
-            summary = collect_dataset(config, on_event=progress)
+            summary = collect_dataset(config, on_event=progress, checkpoint=checkpoint)
         except KeyboardInterrupt:
             progress.stop()
             typer.echo(

@@ -25,7 +25,7 @@ from xirl_cli.runs import (
     refuse_existing,
     resume_base,
 )
-from xirl_core.config.algorithms import ALGORITHM_NAMES
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import (
     PRETRAIN_PRESETS,
@@ -138,7 +138,7 @@ def pretrain(
     algo: Annotated[
         str | None,
         typer.Option(
-            help=f"Representation algorithm: {ALGORITHM_NAMES.spoken()} (the paper's "
+            help=f"Representation algorithm: {ALGORITHM_SETTINGS.spoken()} (the paper's "
             "baselines; docs/pretrain.md) (default: tcc)."
         ),
     ] = None,

@@ -26,7 +26,7 @@ from xirl_cli.runs import (
     refuse_existing,
     resume_base,
 )
-from xirl_core.config.algorithms import ALGORITHM_NAMES
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.fields import EMBODIMENTS
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
@@ -47,7 +47,7 @@ from xirl_core.run_names import rl_run_name
 # What --reward takes: the kinds that need no model, or an algorithm's learned reward.
 REWARD_HELP = (
     f"{REWARD_KIND_NAMES.spoken(None, names=BUILT_IN_REWARDS)}, or an algorithm "
-    f"({', '.join(ALGORITHM_NAMES.primary_names())}) whose pretraining run gives the "
+    f"({', '.join(ALGORITHM_SETTINGS.primary_names())}) whose pretraining run gives the "
     "learned reward"
 )
 

@@ -10,15 +10,20 @@ needs of it is declared here, as class attributes it reads:
 | attribute | default | what the trainer does with it |
 |---|---|---|
 | ``frame_sampler`` | - | the ``FRAME_SAMPLERS`` name that picks each video's frames |
-| ``loss_config`` | - | the pydantic model of the ``loss`` settings |
-| ``presets`` | {} | its layer over each shared preset (frames per video, iterations...) |
-| ``required_model`` | {} | model settings it needs (a 1-logit head, no head), validated |
-| ``trains`` | True | False: no iterations, the encoder as initialised is the model |
+| ``loss_config`` | (config) | the pydantic model of the ``loss`` settings |
+| ``presets`` | (config) | its layer over each shared preset (frames per video, iterations...) |
+| ``required_model`` | (config) | model settings it needs (a 1-logit head, no head), validated |
+| ``trains`` | (config) | False: no iterations, the encoder as initialised is the model |
 | ``uses_features`` | False | ``_loss`` also gets the pooled backbone features (B, T, F) |
 | ``feature_maps`` | False | with ``uses_features``: the encoder's stage maps instead |
 | ``second_view`` | False | the batch carries a second, independent augmentation of its frames |
 | ``augment_per_frame`` | False | augmentation draws per frame instead of per video |
 | ``reward_kind`` | goal_distance | the ``xirl_core.reward`` kind ``embed-goal`` writes |
+
+The four marked (config) are what the configs need too, so they are not written in the
+class: they are the algorithm's entry of ``xirl_core.config.algorithms.ALGORITHM_SETTINGS``
+(which the config validates against without importing torch code), copied onto the
+class by its ``name`` when it is defined.
 
 ``feature_maps`` may also be set per instance, by a setting (LIFS's ``loss.decoder``);
 the stage maps are a list of (B * T, C_i, H_i, W_i), the encoder's first stage first
@@ -30,14 +35,15 @@ their parameters with the encoder's and keeps their state in the checkpoint.
 from __future__ import annotations
 
 import abc
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import torch
 from torch import nn
 
-from xirl_core.config.pretrain import LossConfig
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
+from xirl_core.config.losses import LossConfig
 
 
 @dataclass(frozen=True)
@@ -66,18 +72,27 @@ class Algorithm(abc.ABC):
 
     name: ClassVar[str]
     frame_sampler: ClassVar[str]  # a key of xirl_core.data.samplers.FRAME_SAMPLERS
-    loss_config: ClassVar[type[LossConfig]]  # its `loss` settings
-    # False: the encoder is used as initialised (no iterations), e.g. ImageNet features.
-    trains: ClassVar[bool] = True
-    # preset name -> a settings layer over that shared preset (frames per video, iterations...)
-    presets: ClassVar[dict[str, dict[str, Any]]] = {}
-    # model setting -> the value this algorithm needs (in every preset, and validated)
-    required_model: ClassVar[dict[str, Any]] = {}
+    # From ALGORITHM_SETTINGS[name] (AlgorithmSettings documents them).
+    loss_config: ClassVar[type[LossConfig]]
+    presets: ClassVar[Mapping[str, Mapping[str, Any]]]
+    required_model: ClassVar[Mapping[str, Any]]
+    trains: ClassVar[bool]
     uses_features: ClassVar[bool] = False
     feature_maps: bool = False  # not a ClassVar: an instance's setting may choose it
     second_view: ClassVar[bool] = False
     augment_per_frame: ClassVar[bool] = False
     reward_kind: ClassVar[str] = "goal_distance"  # a key of xirl_core.reward.REWARD_KINDS
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A class that names its algorithm (``name``) takes that algorithm's config-side
+        settings (an unknown name fails here, with the names known)."""
+        super().__init_subclass__(**kwargs)
+        if "name" in cls.__dict__:
+            settings = ALGORITHM_SETTINGS.get(cls.name)
+            cls.loss_config = settings.loss_config
+            cls.presets = settings.presets
+            cls.required_model = settings.required_model
+            cls.trains = settings.trains
 
     def __init__(self, *, generator: torch.Generator | None = None) -> None:
         """A subclass takes its ``loss_config`` fields as keyword-only arguments without

@@ -11,24 +11,13 @@ from __future__ import annotations
 import torch
 
 from xirl_core.algos.base import Algorithm, VideoBatch
-from xirl_core.config.pretrain import LossConfig
 from xirl_core.losses.goal_classifier import goal_classifier_loss
-
-
-class GoalClassifierLossConfig(LossConfig):
-    """BCE has no settings: goal frames (label 1) against the earlier frames (label 0)."""
 
 
 class GoalClassifier(Algorithm):
     name = "goal-classifier"
     frame_sampler = "goal"
-    loss_config = GoalClassifierLossConfig
-    required_model = {"embedding_dim": 1}
     reward_kind = "goal_probability"
-    presets = {
-        "paper": {"data": {"frames_per_video": 15}, "train": {"max_iters": 6000}},
-        "cpu": {"data": {"frames_per_video": 15}},
-    }
 
     def _loss(
         self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None

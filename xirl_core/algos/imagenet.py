@@ -13,25 +13,12 @@ from __future__ import annotations
 import torch
 
 from xirl_core.algos.base import Algorithm, VideoBatch
-from xirl_core.config.pretrain import LossConfig
 from xirl_core.errors import RunError
-
-
-class ImageNetLossConfig(LossConfig):
-    """No loss: the ImageNet baseline does not train."""
-
-
-# Both presets: the pretrained ResNet-18 without a head, zero iterations.
-_PRESET = {"train": {"max_iters": 0}}
 
 
 class ImageNet(Algorithm):
     name = "imagenet"
     frame_sampler = "uniform"  # unused: no training batches, and no valid/loss
-    loss_config = ImageNetLossConfig
-    trains = False
-    required_model = {"encoder": "resnet18", "init": "imagenet", "embedding_dim": None}
-    presets = {"paper": _PRESET, "cpu": _PRESET}
 
     def _loss(
         self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None

@@ -20,40 +20,14 @@ written before the U-Net, whose config.yaml has no ``decoder`` key and so loads 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
 
 import torch
 import torch.nn.functional as F
-from pydantic import Field
 from torch import nn
 
 from xirl_core.algos.base import Algorithm, VideoBatch
-from xirl_core.config.pretrain import LossConfig
 from xirl_core.losses.lifs import lifs_loss
 from xirl_core.registry import Registry
-
-
-class LIFSLossConfig(LossConfig):
-    """Invariance temperature, reconstruction weight and size (the reference's values), decoder."""
-
-    temperature: float = Field(
-        0.1, gt=0.0, description="Invariance: squared L2 distance / temperature (reference: 0.1)."
-    )
-    reconstruction_weight: float = Field(
-        1.0, ge=0.0, description="Weight of the reconstruction MSE (reference: 1)."
-    )
-    reconstruction_size: int = Field(
-        28, ge=4, le=256, description="Side of the reconstructed frame, pixels (reference: 28)."
-    )
-    decoder_width: int = Field(
-        32, ge=1, le=512, description="Channels of the decoder's last stage (at the frame size)."
-    )
-    # The default is what a config.yaml without the key (written before the U-Net) ran.
-    decoder: Literal["unet", "pooled"] = Field(
-        "pooled",
-        description="unet: a U-Net on the encoder's stage maps (the reference's; both presets "
-        "set it); pooled: from the pooled features alone (runs written before unet).",
-    )
 
 
 class FeatureDecoder(nn.Module):
@@ -161,22 +135,7 @@ DECODERS: Registry[type[FeatureDecoder] | type[UNetDecoder]] = Registry(
 class LIFS(Algorithm):
     name = "lifs"
     frame_sampler = "strided"
-    loss_config = LIFSLossConfig
     uses_features = True
-    # Early stopping: 4 evaluations without a new best valid/loss (cpu: 1000 iterations,
-    # paper: 2000), our choice; the reference gives no value (docs/design/baselines.md).
-    presets = {
-        "paper": {
-            "data": {"frames_per_video": 15},
-            "loss": {"decoder": "unet"},
-            "train": {"max_iters": 8000, "early_stopping_patience": 4},
-        },
-        "cpu": {
-            "data": {"frames_per_video": 15},
-            "loss": {"decoder": "unet"},
-            "train": {"early_stopping_patience": 4},
-        },
-    }
 
     def __init__(
         self,

@@ -10,37 +10,16 @@ NT-Xent loss makes the two views of a frame each other's nearest embedding among
 from __future__ import annotations
 
 import torch
-from pydantic import Field
 
 from xirl_core.algos.base import Algorithm, VideoBatch
-from xirl_core.config.pretrain import LossConfig
 from xirl_core.losses.simclr import nt_xent_loss
-
-
-class SimCLRLossConfig(LossConfig):
-    """NT-Xent's temperature."""
-
-    temperature: float = Field(
-        0.1, gt=0.0, description="Softmax temperature of the cosine similarities."
-    )
 
 
 class SimCLR(Algorithm):
     name = "simclr"
     frame_sampler = "uniform"
-    loss_config = SimCLRLossConfig
     second_view = True
     augment_per_frame = True
-    # Our choice (the reference gives no values; docs/design/baselines.md): many frames
-    # per batch, few per video, since every other frame of the batch is a negative; 4000
-    # iterations as TCC.
-    presets = {
-        "paper": {
-            "data": {"videos_per_batch": 16, "frames_per_video": 8},
-            "train": {"max_iters": 4000},
-        },
-        "cpu": {"data": {"videos_per_batch": 8, "frames_per_video": 8}},
-    }
 
     def __init__(self, *, temperature: float, generator: torch.Generator | None = None) -> None:
         super().__init__(generator=generator)

@@ -3,43 +3,9 @@
 from __future__ import annotations
 
 import torch
-from pydantic import Field, model_validator
 
 from xirl_core.algos.base import Algorithm, VideoBatch
-from xirl_core.config.pretrain import LossConfig
 from xirl_core.losses.tcn import tcn_loss
-
-
-class TCNLossConfig(LossConfig):
-    """Positives within ``pos_radius`` frames, negatives beyond ``neg_radius`` (reference)."""
-
-    pos_radius: int = Field(
-        1, ge=1, description="Positives: frames at most this far (reference: 1)."
-    )
-    neg_radius: int = Field(
-        4, ge=1, description="Negatives: frames more than this far away (reference: 4)."
-    )
-    num_negatives: int = Field(
-        2, ge=1, le=64, description="Negatives drawn per anchor frame (reference: 2)."
-    )
-    # The reference's fixed value; the paper's text learns it (docs/design/baselines.md).
-    temperature: float = Field(
-        0.1, gt=0.0, description="d = squared L2 distance / temperature (reference: 0.1)."
-    )
-    margin: float = Field(
-        1.0, gt=0.0, description="Negatives: max(0, margin - d)^2 (reference: 1)."
-    )
-    normalize_embeddings: bool = Field(
-        True, description="Unit-normalise embeddings inside the loss (reference: yes)."
-    )
-
-    @model_validator(mode="after")
-    def _negatives_beyond_positives(self) -> TCNLossConfig:
-        if self.neg_radius < self.pos_radius:
-            raise ValueError(
-                f"neg_radius ({self.neg_radius}) must be at least pos_radius ({self.pos_radius})"
-            )
-        return self
 
 
 class TCN(Algorithm):
@@ -49,11 +15,6 @@ class TCN(Algorithm):
 
     name = "tcn"
     frame_sampler = "window"
-    loss_config = TCNLossConfig
-    presets = {
-        "paper": {"data": {"frames_per_video": 40}, "train": {"max_iters": 4000}},
-        "cpu": {"data": {"frames_per_video": 40}},
-    }
 
     def __init__(
         self,

@@ -1,10 +1,12 @@
 """Settings of ``xirl collect``: which demos to generate, how, and where to write them.
 
 ``policy`` is a name of ``xmagical.experts.POLICIES`` or ``checkpoint:PATH``, a trained
-SAC policy (``xirl_core.rl.policy_player``). A checkpoint is checked here (the path
-exists, is an RL run with a checkpoint) and stored as ``checkpoint:`` + the absolute
-path of its checkpoint file; it collects its run's embodiment only, which is also the
-default of ``embodiments`` then.
+SAC policy (``xirl_core.rl.policy_player``). Validation reads no file: a checkpoint
+policy is checked here only for its form. The command's up-front check
+(``xirl_core.data.collect.resolve_policy``, once) finds the RL run and its checkpoint,
+stores the policy as ``checkpoint:`` + the absolute path of the checkpoint file, makes
+the run's embodiment the default of ``embodiments`` (a checkpoint collects its run's
+embodiment only) and refuses other embodiments.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BeforeValidator, Field, ValidationInfo, field_validator, model_validator
+from pydantic import BeforeValidator, Field
 
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import (
@@ -47,22 +49,11 @@ def is_checkpoint_policy(value: Any) -> bool:
     return isinstance(value, str) and value.strip().lower().startswith(CHECKPOINT_PREFIX)
 
 
-def locate_policy_checkpoint(value: str):
-    """The ``PolicyCheckpoint`` of a ``checkpoint:PATH`` value; ValueError (one line) if
-    PATH is no RL run with a checkpoint."""
-    # Imported here: it brings in torch, which the other policies never need.
-    from xirl_core.errors import XirlError
-    from xirl_core.rl.policy_player import checkpoint_path, locate_checkpoint
-
-    try:
-        return locate_checkpoint(checkpoint_path(value))
-    except XirlError as exc:
-        raise ValueError(str(exc)) from None
-
-
 def _policy(value: Any) -> str:
     if is_checkpoint_policy(value):
-        return locate_policy_checkpoint(value).policy_name
+        if not value.strip()[len(CHECKPOINT_PREFIX) :].strip():
+            raise ValueError(f"{CHECKPOINT_PREFIX}PATH needs a path (an RL run folder)")
+        return value.strip()
     return POLICY_NAMES.canonical(value, fold_case=True)
 
 
@@ -138,34 +129,6 @@ class CollectConfig(XirlConfig):
         False, description="Delete an existing dataset in --out first, whatever its settings."
     )
 
-    @model_validator(mode="before")
-    @classmethod
-    def _checkpoint_embodiment_default(cls, data: Any) -> Any:
-        """A checkpoint policy collects its run's embodiment unless told otherwise."""
-        if isinstance(data, dict) and "embodiments" not in data:
-            if is_checkpoint_policy(data.get("policy")):
-                try:
-                    emb = locate_policy_checkpoint(data["policy"]).embodiment
-                except ValueError:
-                    return data  # the policy field reports it
-                data = {**data, "embodiments": [emb]}
-        return data
-
-    @field_validator("policy")
-    @classmethod
-    def _checkpoint_fits_embodiments(cls, value: str, info: ValidationInfo) -> str:
-        embodiments = info.data.get("embodiments")  # absent when they were invalid
-        if not is_checkpoint_policy(value) or embodiments is None:
-            return value
-        ckpt = locate_policy_checkpoint(value)
-        if list(embodiments) != [ckpt.embodiment]:
-            raise ValueError(
-                f"RL run {ckpt.run_dir} is a {ckpt.embodiment} policy: it can collect "
-                f"{ckpt.embodiment} only, not {','.join(embodiments)} "
-                f"(set embodiments to {ckpt.embodiment} or leave them out)"
-            )
-        return value
-
     def fingerprint(self, resumable: frozenset[str] = frozenset()) -> dict[str, Any]:
         """Flattened settings, ``ADDED_OFF_VALUES`` left out where they are off."""
         return {
@@ -174,16 +137,19 @@ class CollectConfig(XirlConfig):
             if not (k in ADDED_OFF_VALUES and v == ADDED_OFF_VALUES[k])
         }
 
-    def generator_settings(self) -> dict[str, Any]:
+    def generator_settings(self, policy_sha256: str | None = None) -> dict[str, Any]:
         """The settings a dataset folder must keep for its demos to stay comparable; with
-        a checkpoint policy also ``policy_sha256``, the checkpoint file's digest, so
-        demos of a retrained policy are not mixed into the same folder; and the env's
-        ``physics`` version, so demos of an earlier physics model are not either."""
+        a checkpoint policy also ``policy_sha256``, the checkpoint file's digest (the
+        caller's, who read the file: a config reads none), so demos of a retrained
+        policy are not mixed into the same folder; and the env's ``physics`` version, so
+        demos of an earlier physics model are not either."""
         settings = {k: v for k, v in self.to_dict().items() if k not in RUN_ONLY_FIELDS}
         for key, off in ADDED_OFF_VALUES.items():  # datasets made before the setting existed
             if settings.get(key) == off:
                 del settings[key]
         settings["physics"] = PHYSICS_VERSION
         if is_checkpoint_policy(self.policy):
-            settings["policy_sha256"] = locate_policy_checkpoint(self.policy).digest()
+            if policy_sha256 is None:
+                raise ValueError(f"the settings of policy {self.policy} need its policy_sha256")
+            settings["policy_sha256"] = policy_sha256
         return settings

@@ -8,17 +8,22 @@ is a layer of the reference implementation's values over them (``PRETRAIN_PRESET
 docs/pretrain.md lists the paper's text beside them), and each algorithm adds its own
 layer on top (``pretrain_preset``).
 
-``loss`` holds the chosen algorithm's own settings: each algorithm declares a
-``LossConfig`` subclass (``Algorithm.loss_config``), and ``loss`` is validated against
-the one of ``algo``, so a new algorithm brings its settings without touching this
-module. Settings an algorithm needs elsewhere (``Algorithm.required_model``, a
-non-training algorithm's zero iterations) are checked here too, each error naming its
-key.
+``loss`` holds the chosen algorithm's own settings: each algorithm has a ``LossConfig``
+subclass (``xirl_core.config.losses``; ``AlgorithmSettings.loss_config`` in
+``xirl_core.config.algorithms``), and ``loss`` is validated against the one of ``algo``,
+so a new algorithm brings its settings without touching this module. Settings an
+algorithm needs elsewhere (``AlgorithmSettings.required_model``, a non-training
+algorithm's zero iterations) are checked here too, each error naming its key.
+
+Like every module of ``xirl_core.config``, this one imports nothing of xirl's but the
+config package and leaf modules (errors, the registry helper) and reads no file while
+validating: it knows the algorithms and encoders by the names registries of the config
+package, which their implementations are built from (``implemented_by``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -33,15 +38,17 @@ from pydantic import (
 )
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
-from xirl_core.config.algorithms import ALGORITHM_NAMES
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.augment import AugmentConfig
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import CategoryList, CategoryName, ImageSize, Seed
+from xirl_core.config.layers import deep_merge
+from xirl_core.config.losses import LossConfig
 from xirl_core.registry import Registry, spoken_list
 
 # Each preset is a layer over the model's defaults (which are the cpu preset's values):
 # a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
-# The loss settings are the algorithm's own (``Algorithm.presets``).
+# The loss settings are the algorithm's own (``AlgorithmSettings.presets``).
 PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
     "preset",
     {
@@ -69,23 +76,6 @@ def _preset(value: Any) -> str:
 
 
 PresetName = Annotated[str, BeforeValidator(_preset)]
-
-
-def registry_name(registry: Callable[[], Registry[Any]]) -> BeforeValidator:
-    """A validator accepting the names of a registry (an alias becomes its entry's
-    name), imported only when validating (the registries live beside torch code, which
-    the config module should not import)."""
-
-    def check(value: Any) -> str:
-        return registry().canonical(value)
-
-    return BeforeValidator(check)
-
-
-def _algorithms() -> Registry[Any]:
-    from xirl_core.algos import ALGORITHMS
-
-    return ALGORITHMS
 
 
 def setting_error(loc: tuple[str, ...], value: Any, message: str) -> ValidationError:
@@ -234,11 +224,6 @@ class OptimConfig(XirlConfig):
         return value
 
 
-class LossConfig(XirlConfig):
-    """The base of every algorithm's loss settings (``Algorithm.loss_config``): a
-    subclass per algorithm, its fields that algorithm's keyword arguments."""
-
-
 class TrainConfig(XirlConfig):
     """How long, where, and how often to log, evaluate and checkpoint."""
 
@@ -344,8 +329,8 @@ ADDED_OFF_VALUES: dict[str, Any] = {
 class PretrainConfig(XirlConfig):
     """One pretraining run: a run folder with its config, metrics and checkpoints."""
 
-    algo: Annotated[str, BeforeValidator(ALGORITHM_NAMES.canonical)] = Field(
-        "tcc", description=f"Representation algorithm: {ALGORITHM_NAMES.spoken()}."
+    algo: Annotated[str, BeforeValidator(ALGORITHM_SETTINGS.canonical)] = Field(
+        "tcc", description=f"Representation algorithm: {ALGORITHM_SETTINGS.spoken()}."
     )
     preset: PresetName | None = Field(
         None,
@@ -369,7 +354,7 @@ class PretrainConfig(XirlConfig):
         algo = info.data.get("algo")
         if algo is None:
             return LossConfig()
-        model = _algorithms()[algo].loss_config
+        model = ALGORITHM_SETTINGS[algo].loss_config
         if isinstance(value, model):
             return value
         if isinstance(value, LossConfig):
@@ -387,7 +372,7 @@ class PretrainConfig(XirlConfig):
 
     @model_validator(mode="after")
     def _what_the_algorithm_needs(self) -> PretrainConfig:
-        algorithm = _algorithms()[self.algo]
+        algorithm = ALGORITHM_SETTINGS[self.algo]
         if not isinstance(self.loss, algorithm.loss_config):
             raise setting_error(
                 ("loss",),
@@ -418,7 +403,7 @@ class PretrainConfig(XirlConfig):
         (``xirl_core.config.layers.check_path``); None: the field's own type."""
         if name != "loss":
             return None
-        return _algorithms().get(data.get("algo", "tcc")).loss_config
+        return ALGORITHM_SETTINGS.get(data.get("algo", "tcc")).loss_config
 
     def fingerprint(self, resumable: frozenset[str] = RESUMABLE_FIELDS) -> dict[str, Any]:
         """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left
@@ -451,14 +436,11 @@ def default_preset() -> str:
 
 def pretrain_preset(name: str, algo: str = "tcc") -> dict[str, Any]:
     """The layer of preset ``name`` for algorithm ``algo``: the shared preset, then the
-    algorithm's own values for that preset (``Algorithm.presets``) and the model
-    settings it needs (``Algorithm.required_model``), with ``algo`` and ``preset``
+    algorithm's own values for that preset (``AlgorithmSettings.presets``) and the model
+    settings it needs (``AlgorithmSettings.required_model``), with ``algo`` and ``preset``
     recorded in it."""
-    from xirl_core.algos import ALGORITHMS
-    from xirl_core.config.layers import deep_merge
-
     name = _preset(name)  # an UnknownNameError is an XirlError too
-    algorithm = ALGORITHMS.get(algo)
+    algorithm = ALGORITHM_SETTINGS.get(algo)
     own = algorithm.presets.get(name, {})
     if algorithm.required_model:
         own = deep_merge(own, {"model": algorithm.required_model})

@@ -9,8 +9,9 @@ produces the missing ones.
 
 Policies: ``scripted`` and ``random`` (``xmagical.experts.make_policy``, a fresh one per
 attempt) or ``checkpoint:PATH``, a trained SAC policy (``xirl_core.rl.policy_player``),
-loaded once per process on its first demo (so worker processes load it themselves).
-Only ``random`` keeps unsolved episodes.
+found once, up front (``resolve_policy``: a config reads no file), then hashed and
+loaded once in this process before anything is written, and loaded once per worker
+process on its first demo. Only ``random`` keeps unsolved episodes.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import gymnasium as gym
 
@@ -44,6 +45,9 @@ from xirl_core.folder_lock import folder_lock
 from xirl_core.io import is_temp_name
 from xirl_core.orphans import exit_with_parent
 from xmagical.experts import Policy, make_policy
+
+if TYPE_CHECKING:
+    from xirl_core.rl.policy_player import PolicyCheckpoint
 
 # The random baseline is a diagnostic: its episodes are the point, solved or not.
 POLICIES_KEEPING_FAILURES = frozenset({"random"})
@@ -119,11 +123,13 @@ class CollectSummary:
 class DemoGenerator:
     """Runs the attempts of single demos and writes them; keeps one env per embodiment."""
 
-    def __init__(self, spec: GeneratorSpec) -> None:
+    def __init__(self, spec: GeneratorSpec, checkpoint_policy: Policy | None = None) -> None:
+        """``checkpoint_policy``: the spec's checkpoint policy, loaded already (else it
+        is loaded on first use)."""
         self.spec = spec
         self.store = DemoStore(Path(spec.root), spec.fmt)
         self._envs: dict[str, gym.Env] = {}
-        self._checkpoint_policy: Policy | None = None
+        self._checkpoint_policy = checkpoint_policy
 
     def _env(self, embodiment: str) -> gym.Env:
         env = self._envs.get(embodiment)
@@ -289,25 +295,46 @@ def _check_or_wipe(root: Path, settings: dict[str, Any], overwrite: bool) -> Non
         )
 
 
-def _check_policy(config: CollectConfig) -> None:
-    """Load a checkpoint policy once before anything is written, so a damaged file or
-    one that does not fit the embodiment fails up front (workers load their own)."""
+def resolve_policy(config: CollectConfig) -> tuple[CollectConfig, PolicyCheckpoint | None]:
+    """The up-front check of a checkpoint policy (once per command; nothing else is done
+    for the other policies): its RL run and checkpoint file are found (a ``RunError``,
+    one line, if PATH is none), and the config comes back with the policy as
+    ``checkpoint:`` + the file's absolute path and, unless it names embodiments, the
+    run's embodiment; other embodiments are refused (a ``CollectError``)."""
     if not is_checkpoint_policy(config.policy):
-        return
-    from xirl_core.rl.policy_player import checkpoint_path, load_checkpoint_policy
+        return config, None
+    # Imported here: it brings in torch, which the other policies never need.
+    from xirl_core.rl.policy_player import checkpoint_path, locate_checkpoint
 
-    policy = load_checkpoint_policy(checkpoint_path(config.policy))
-    wrong = [e for e in config.embodiments if e != policy.embodiment]
-    if wrong:
+    ckpt = locate_checkpoint(checkpoint_path(config.policy))
+    embodiments = config.embodiments
+    if "embodiments" not in config.model_fields_set:  # the run's, by default
+        embodiments = [ckpt.embodiment]
+    if list(embodiments) != [ckpt.embodiment]:
         raise CollectError(
-            f"policy {config.policy} is a {policy.embodiment} policy; it cannot collect "
-            f"{', '.join(wrong)} demos"
+            f"RL run {ckpt.run_dir} is a {ckpt.embodiment} policy: it can collect "
+            f"{ckpt.embodiment} only, not {','.join(embodiments)} "
+            f"(set embodiments to {ckpt.embodiment} or leave them out)"
         )
+    update = {"policy": ckpt.policy_name, "embodiments": list(embodiments)}
+    return config.model_copy(update=update), ckpt
+
+
+def _load_policy(checkpoint: PolicyCheckpoint | None) -> Policy | None:
+    """Load a checkpoint policy once before anything is written, so a damaged file fails
+    up front (workers load their own)."""
+    if checkpoint is None:
+        return None
+    from xirl_core.rl.policy_player import load_checkpoint_policy
+
+    return load_checkpoint_policy(checkpoint)
 
 
 # -- the command -----------------------------------------------------------------------
 def collect_dataset(
-    config: CollectConfig, on_event: Callable[[DemoEvent], None] | None = None
+    config: CollectConfig,
+    on_event: Callable[[DemoEvent], None] | None = None,
+    checkpoint: PolicyCheckpoint | None = None,
 ) -> CollectSummary:
     """Collect ``config.num_demos`` demos per embodiment into ``config.out``.
 
@@ -315,13 +342,17 @@ def collect_dataset(
     ``from_disk=True``), stale temporary entries are removed, the missing demos are
     generated on ``config.workers`` processes, and ``dataset.json`` is rewritten from
     what is on disk. ``on_event`` is called in the calling process once per demo.
+    ``checkpoint``: what ``resolve_policy`` returned for ``config`` when the caller ran
+    it already (else it is run here).
     """
     root = Path(config.out)
     kind = folder_kind(root)
     if kind not in (None, DATASET):  # even with --overwrite: it is no dataset to replace
         raise CollectError(f"{root} is {NAMED[kind]}, not a dataset; collect into another folder")
-    _check_policy(config)
-    settings = config.generator_settings()
+    if checkpoint is None:
+        config, checkpoint = resolve_policy(config)
+    policy = _load_policy(checkpoint)
+    settings = config.generator_settings(None if checkpoint is None else checkpoint.digest())
     _make_writable_folder(root)
     with folder_lock(root, "collect", name=LOCK_NAME):  # one collect per dataset folder
         _check_or_wipe(root, settings, config.overwrite)
@@ -348,7 +379,7 @@ def collect_dataset(
                     todo.append((emb, i))
 
         if config.workers == 1 or len(todo) <= 1:
-            generator = DemoGenerator(spec)
+            generator = DemoGenerator(spec, policy)
             try:
                 for emb, i in todo:
                     emit(generator.generate(emb, i))

@@ -44,6 +44,7 @@ from collections.abc import Callable
 import torch
 import torch.nn.functional as F
 
+from xirl_core.config.losses import TCC_LOSS_TYPES, TCC_SIMILARITIES
 from xirl_core.errors import XirlError
 from xirl_core.registry import Registry
 
@@ -63,12 +64,9 @@ def dot(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 # name -> (similarity function, whether it is divided by D when not unit-normalised)
+# (one per name of the config's TCC_SIMILARITIES)
 SIMILARITIES: Registry[tuple[Callable[[torch.Tensor, torch.Tensor], torch.Tensor], bool]] = (
-    Registry(
-        "TCC similarity",
-        {"l2": (neg_squared_l2, True), "cosine": (dot, False)},
-        descriptions={"l2": "negative squared distance / D", "cosine": "dot"},
-    )
+    TCC_SIMILARITIES.implemented_by({"l2": (neg_squared_l2, True), "cosine": (dot, False)})
 )
 
 
@@ -129,15 +127,14 @@ def classification(
 # name -> loss(logits (N, T), steps of each cycle's video i (N, T), start frames (N,),
 # *, variance_lambda, huber_delta, label_smoothing: each takes the weights it uses) ->
 # scalar mean over the N cycles. Both matching modes flatten their cycles to
-# this one layout, so a loss type is written once.
-LOSS_TYPES: Registry[Callable[..., torch.Tensor]] = Registry(
-    "TCC loss type",
+# this one layout, so a loss type is written once. (One per name of TCC_LOSS_TYPES.)
+LOSS_TYPES: Registry[Callable[..., torch.Tensor]] = TCC_LOSS_TYPES.implemented_by(
     {
         "regression_mse": regression_mse,
         "regression_mse_var": regression_mse_var,
         "regression_huber": regression_huber,
         "classification": classification,
-    },
+    }
 )
 
 

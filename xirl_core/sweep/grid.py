@@ -39,7 +39,7 @@ from pydantic import (
     model_validator,
 )
 
-from xirl_core.config.algorithms import ALGORITHM_NAMES
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import DISTANCE_NAMES, EmbodimentName, Seed, Split
 from xirl_core.config.layers import read_yaml_layer
@@ -71,10 +71,10 @@ def _algorithm(value: Any) -> str:
     name = value.strip().lower() if isinstance(value, str) else value
     if name in builtin_rewards():
         return name
-    if name in ALGORITHM_NAMES:
-        return ALGORITHM_NAMES.canonical(name)
+    if name in ALGORITHM_SETTINGS:
+        return ALGORITHM_SETTINGS.canonical(name)
     raise UnknownNameError(
-        unknown_name_message("algorithm", value, [*ALGORITHM_NAMES, *builtin_rewards()])
+        unknown_name_message("algorithm", value, [*ALGORITHM_SETTINGS, *builtin_rewards()])
     )
 
 

@@ -6,9 +6,9 @@ then the data flags (``--data``, ``--holdout`` or ``--embodiments``) then ``set`
 ``PretrainConfig``; ``rl_preset_layer(preset, embodiment)`` then ``reward_layer`` and
 ``--seed`` then ``set`` for ``RLConfig`` (``resolve_layers``, validated as a whole).
 An algorithm's own needs come after the grid's ``set`` (meant for all algorithms of the
-stage): its ``Algorithm.required_model`` settings, and for one that trains nothing
-(``Algorithm.trains`` False: ImageNet features) 0 iterations, a pretraining cell whose
-run folder holds the encoder the reward uses.
+stage): its ``AlgorithmSettings.required_model`` settings, and for one that trains
+nothing (``AlgorithmSettings.trains`` False: ImageNet features) 0 iterations, a
+pretraining cell whose run folder holds the encoder the reward uses.
 
 The sweep folder (``out``):
 
@@ -39,8 +39,9 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.base import XirlConfig
-from xirl_core.config.collect import CollectConfig
+from xirl_core.config.collect import CollectConfig, is_checkpoint_policy
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.config.rl import RLConfig, rl_preset_layer
@@ -291,6 +292,14 @@ class _Builder:
     def _collect(self, variant: str | None) -> Cell:
         config = self._resolve("collect", CollectConfig, [], variant)
         assert isinstance(config, CollectConfig)
+        if is_checkpoint_policy(config.policy):  # its checkpoint, found once, here
+            from xirl_core.data.collect import resolve_policy
+
+            try:
+                config, _ = resolve_policy(config)
+            except XirlError as exc:
+                given = config.policy
+                raise XirlError(f"grid stages.collect: invalid policy {given!r}: {exc}") from None
         missing = [e for e in self.grid.axes.embodiments if e not in config.embodiments]
         if missing:
             raise XirlError(
@@ -331,8 +340,6 @@ class _Builder:
                 self._train_rl(goal, variant, {**axes, "seed": seed})
 
     def _pretrain(self, collect: Cell | None, variant: str | None, axes: dict[str, Any]) -> Cell:
-        from xirl_core.algos import ALGORITHMS
-
         algo, emb, preset = axes["algorithm"], axes["embodiment"], axes["preset"]
         root = str(self.out / collect.path) if collect is not None else _data_root(self.grid)
         data: dict[str, Any] = {"root": root}
@@ -341,7 +348,7 @@ class _Builder:
         else:
             data["embodiments"] = [emb]
         layers = [pretrain_preset(preset, algo), {"data": data}]
-        algorithm = ALGORITHMS[algo]
+        algorithm = ALGORITHM_SETTINGS[algo]
         trains = algorithm.trains
         # What the algorithm cannot do without wins over the grid's stage-wide set (meant
         # for the other algorithms): its model settings (a 1-logit head...), and 0
