@@ -21,9 +21,9 @@ needs of it is declared here, as class attributes it reads:
 | ``reward_kind`` | goal_distance | the ``xirl_core.reward`` kind ``embed-goal`` writes |
 
 The four marked (config) are what the configs need too, so they are not written in the
-class: they are the algorithm's entry of ``xirl_core.config.algorithms.ALGORITHM_SETTINGS``
-(which the config validates against without importing torch code), copied onto the
-class by its ``name`` when it is defined.
+class: they are read, by the class's ``name``, from its entry of
+``xirl_core.config.algorithms.ALGORITHM_SETTINGS`` (which the config validates against
+without importing torch code), whenever they are asked for.
 
 ``feature_maps`` may also be set per instance, by a setting (LIFS's ``loss.decoder``);
 the stage maps are a list of (B * T, C_i, H_i, W_i), the encoder's first stage first
@@ -67,32 +67,33 @@ class VideoBatch:
         )
 
 
+class _FromSettings:
+    """A class attribute that is the algorithm's ``AlgorithmSettings`` field of the same
+    name, looked up by the class's ``name`` when read (from the class or an instance),
+    so the settings may be registered before or after the class is defined."""
+
+    def __set_name__(self, owner: type, attr: str) -> None:
+        self.attr = attr
+
+    def __get__(self, obj: object, cls: type[Algorithm]) -> Any:
+        return getattr(ALGORITHM_SETTINGS.get(cls.name), self.attr)
+
+
 class Algorithm(abc.ABC):
     """A representation-learning algorithm: ``name``, ``frame_sampler``, ``_loss``."""
 
     name: ClassVar[str]
     frame_sampler: ClassVar[str]  # a key of xirl_core.data.samplers.FRAME_SAMPLERS
-    # From ALGORITHM_SETTINGS[name] (AlgorithmSettings documents them).
-    loss_config: ClassVar[type[LossConfig]]
-    presets: ClassVar[Mapping[str, Mapping[str, Any]]]
-    required_model: ClassVar[Mapping[str, Any]]
-    trains: ClassVar[bool]
+    # ALGORITHM_SETTINGS[name]'s (AlgorithmSettings documents them).
+    loss_config: ClassVar[type[LossConfig]] = _FromSettings()  # type: ignore[assignment]
+    presets: ClassVar[Mapping[str, Mapping[str, Any]]] = _FromSettings()  # type: ignore[assignment]
+    required_model: ClassVar[Mapping[str, Any]] = _FromSettings()  # type: ignore[assignment]
+    trains: ClassVar[bool] = _FromSettings()  # type: ignore[assignment]
     uses_features: ClassVar[bool] = False
     feature_maps: bool = False  # not a ClassVar: an instance's setting may choose it
     second_view: ClassVar[bool] = False
     augment_per_frame: ClassVar[bool] = False
     reward_kind: ClassVar[str] = "goal_distance"  # a key of xirl_core.reward.REWARD_KINDS
-
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        """A class that names its algorithm (``name``) takes that algorithm's config-side
-        settings (an unknown name fails here, with the names known)."""
-        super().__init_subclass__(**kwargs)
-        if "name" in cls.__dict__:
-            settings = ALGORITHM_SETTINGS.get(cls.name)
-            cls.loss_config = settings.loss_config
-            cls.presets = settings.presets
-            cls.required_model = settings.required_model
-            cls.trains = settings.trains
 
     def __init__(self, *, generator: torch.Generator | None = None) -> None:
         """A subclass takes its ``loss_config`` fields as keyword-only arguments without
