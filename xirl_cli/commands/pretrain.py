@@ -19,6 +19,7 @@ from xirl_cli.interrupts import interruptible
 from xirl_cli.options import ConfigFileOption, LayeredDeviceOption, ResumeOption, SetOption
 from xirl_cli.progress import RunProgress
 from xirl_cli.resume import refuse_existing, resume_base
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import (
     PRETRAIN_PRESETS,
@@ -134,8 +135,8 @@ def pretrain(
     algo: Annotated[
         str | None,
         typer.Option(
-            help="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
-            "imagenet or simclr (the paper's baselines; docs/design/baselines.md) (default: tcc)."
+            help=f"Representation algorithm: {ALGORITHM_SETTINGS.spoken()} (the paper's "
+            "baselines; docs/design/baselines.md) (default: tcc)."
         ),
     ] = None,
     out: Annotated[
@@ -147,8 +148,7 @@ def pretrain(
     preset: Annotated[
         str | None,
         typer.Option(
-            help="paper (the reference's settings) or cpu (default: paper with a "
-            "CUDA GPU, cpu without)."
+            help=f"{PRETRAIN_PRESETS.spoken()} (default: paper with a CUDA GPU, cpu without)."
         ),
     ] = None,
     config_file: ConfigFileOption = None,

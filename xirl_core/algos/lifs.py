@@ -20,39 +20,14 @@ written before the U-Net, whose config.yaml has no ``decoder`` key and so loads 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
 
 import torch
 import torch.nn.functional as F
-from pydantic import Field
 from torch import nn
 
 from xirl_core.algos.base import Algorithm, VideoBatch
-from xirl_core.config.pretrain import LossConfig
 from xirl_core.losses.lifs import lifs_loss
-
-
-class LIFSLossConfig(LossConfig):
-    """Invariance temperature, reconstruction weight and size (the reference's values), decoder."""
-
-    temperature: float = Field(
-        0.1, gt=0.0, description="Invariance: squared L2 distance / temperature (reference: 0.1)."
-    )
-    reconstruction_weight: float = Field(
-        1.0, ge=0.0, description="Weight of the reconstruction MSE (reference: 1)."
-    )
-    reconstruction_size: int = Field(
-        28, ge=4, le=256, description="Side of the reconstructed frame, pixels (reference: 28)."
-    )
-    decoder_width: int = Field(
-        32, ge=1, le=512, description="Channels of the decoder's last stage (at the frame size)."
-    )
-    # The default is what a config.yaml without the key (written before the U-Net) ran.
-    decoder: Literal["unet", "pooled"] = Field(
-        "pooled",
-        description="unet: a U-Net on the encoder's stage maps (the reference's; both presets "
-        "set it); pooled: from the pooled features alone (runs written before unet).",
-    )
+from xirl_core.registry import Registry
 
 
 class FeatureDecoder(nn.Module):
@@ -152,47 +127,32 @@ class UNetDecoder(nn.Module):
 
 
 # loss.decoder -> the decoder module (built for an encoder by ``for_encoder``)
-DECODERS: dict[str, type[FeatureDecoder] | type[UNetDecoder]] = {
-    "unet": UNetDecoder,
-    "pooled": FeatureDecoder,
-}
+DECODERS: Registry[type[FeatureDecoder] | type[UNetDecoder]] = Registry(
+    "LIFS decoder", {"unet": UNetDecoder, "pooled": FeatureDecoder}
+)
 
 
 class LIFS(Algorithm):
     name = "lifs"
     frame_sampler = "strided"
-    loss_config = LIFSLossConfig
     uses_features = True
-    # Early stopping: 4 evaluations without a new best valid/loss (cpu: 1000 iterations,
-    # paper: 2000), our choice; the reference gives no value (docs/design/baselines.md).
-    presets = {
-        "paper": {
-            "data": {"frames_per_video": 15},
-            "loss": {"decoder": "unet"},
-            "train": {"max_iters": 8000, "early_stopping_patience": 4},
-        },
-        "cpu": {
-            "data": {"frames_per_video": 15},
-            "loss": {"decoder": "unet"},
-            "train": {"early_stopping_patience": 4},
-        },
-    }
 
     def __init__(
         self,
-        temperature: float = 0.1,
-        reconstruction_weight: float = 1.0,
-        reconstruction_size: int = 28,
-        decoder_width: int = 32,
-        decoder: str = "pooled",
+        *,
+        temperature: float,
+        reconstruction_weight: float,
+        reconstruction_size: int,
+        decoder_width: int,
+        decoder: str,
         generator: torch.Generator | None = None,
     ) -> None:
-        super().__init__(generator)
+        super().__init__(generator=generator)
         self.temperature = temperature
         self.reconstruction_weight = reconstruction_weight
         self.reconstruction_size = reconstruction_size
         self.decoder_width = decoder_width
-        self.decoder_type = DECODERS[decoder]
+        self.decoder_type = DECODERS.get(decoder)
         self.feature_maps = self.decoder_type.takes_feature_maps
 
     def setup(self, encoder: nn.Module) -> None:

@@ -2,38 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import torch
-from pydantic import Field
 
 from xirl_core.algos.base import Algorithm, VideoBatch
-from xirl_core.config.pretrain import LossConfig
 from xirl_core.losses.tcn import tcn_loss
-
-
-class TCNLossConfig(LossConfig):
-    """Positives within ``pos_radius`` frames, negatives beyond ``neg_radius`` (reference)."""
-
-    pos_radius: int = Field(
-        1, ge=1, description="Positives: frames at most this far (reference: 1)."
-    )
-    neg_radius: int = Field(
-        4, ge=1, description="Negatives: frames more than this far away (reference: 4)."
-    )
-    num_negatives: int = Field(
-        2, ge=1, le=64, description="Negatives drawn per anchor frame (reference: 2)."
-    )
-    # The reference's fixed value; the paper's text learns it (docs/design/baselines.md).
-    temperature: float = Field(
-        0.1, gt=0.0, description="d = squared L2 distance / temperature (reference: 0.1)."
-    )
-    margin: float = Field(
-        1.0, gt=0.0, description="Negatives: max(0, margin - d)^2 (reference: 1)."
-    )
-    normalize_embeddings: bool = Field(
-        True, description="Unit-normalise embeddings inside the loss (reference: yes)."
-    )
 
 
 class TCN(Algorithm):
@@ -43,18 +15,29 @@ class TCN(Algorithm):
 
     name = "tcn"
     frame_sampler = "window"
-    loss_config = TCNLossConfig
-    presets = {
-        "paper": {"data": {"frames_per_video": 40}, "train": {"max_iters": 4000}},
-        "cpu": {"data": {"frames_per_video": 40}},
-    }
 
-    def __init__(self, generator: torch.Generator | None = None, **options: Any) -> None:
-        """``options``: ``TCNLossConfig`` fields (its defaults for those left out)."""
-        super().__init__(generator)
-        self.options = TCNLossConfig(**options).to_dict()
+    def __init__(
+        self,
+        *,
+        pos_radius: int,
+        neg_radius: int,
+        num_negatives: int,
+        temperature: float,
+        margin: float,
+        normalize_embeddings: bool,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__(generator=generator)
+        self.settings = {
+            "pos_radius": pos_radius,
+            "neg_radius": neg_radius,
+            "num_negatives": num_negatives,
+            "temperature": temperature,
+            "margin": margin,
+            "normalize_embeddings": normalize_embeddings,
+        }
 
     def _loss(
         self, embs: torch.Tensor, batch: VideoBatch, features: torch.Tensor | None = None
     ) -> torch.Tensor:
-        return tcn_loss(embs, batch.frame_idxs, **self.options, generator=self.generator)
+        return tcn_loss(embs, batch.frame_idxs, **self.settings, generator=self.generator)

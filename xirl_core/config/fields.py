@@ -18,19 +18,29 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field
 
 import xmagical
+from xirl_core.registry import Registry, UnknownNameError, unknown_name_message
 
 # The embodiments in their fixed order (seeds derive from an embodiment's index here).
 EMBODIMENTS: tuple[str, ...] = xmagical.EMBODIMENT_NAMES
 
 SPLITS: tuple[str, ...] = ("train", "valid")
 
+# Distances of a goal-distance reward (``xirl embed-goal --distance``);
+# ``xirl_core.reward.distances.DISTANCES`` implements exactly these.
+DISTANCE_NAMES = Registry.of_names(
+    "distance",
+    ("l2", "squared"),
+    descriptions={"l2": "the reference's", "squared": "the paper's text"},
+)
+
 
 def canonical_name(kind: str, value: Any, allowed: tuple[str, ...] | list[str]) -> str:
-    """``value`` in the spelling of ``allowed`` (case-insensitive); else a ValueError."""
+    """``value`` in the spelling of ``allowed`` (case-insensitive); else an
+    ``UnknownNameError`` (a ValueError) in the registries' one format."""
     for name in allowed:
         if isinstance(value, str) and name.lower() == value.strip().lower():
             return name
-    raise ValueError(f"unknown {kind} {value!r}; allowed: {', '.join(allowed)}")
+    raise UnknownNameError(unknown_name_message(kind, value, allowed))
 
 
 def _embodiment(value: Any) -> str:

@@ -8,17 +8,22 @@ is a layer of the reference implementation's values over them (``PRETRAIN_PRESET
 docs/design/presets.md lists the paper's text beside them), and each algorithm adds its own
 layer on top (``pretrain_preset``).
 
-``loss`` holds the chosen algorithm's own settings: each algorithm declares a
-``LossConfig`` subclass (``Algorithm.loss_config``), and ``loss`` is validated against
-the one of ``algo``, so a new algorithm brings its settings without touching this
-module. Settings an algorithm needs elsewhere (``Algorithm.required_model``, a
-non-training algorithm's zero iterations) are checked here too, each error naming its
-key.
+``loss`` holds the chosen algorithm's own settings: each algorithm has a ``LossConfig``
+subclass (``xirl_core.config.losses``; ``AlgorithmSettings.loss_config`` in
+``xirl_core.config.algorithms``), and ``loss`` is validated against the one of ``algo``,
+so a new algorithm brings its settings without touching this module. Settings an
+algorithm needs elsewhere (``AlgorithmSettings.required_model``, a non-training
+algorithm's zero iterations) are checked here too, each error naming its key.
+
+Like every module of ``xirl_core.config``, this one imports nothing of xirl's but the
+config package and leaf modules (errors, the registry helper) and reads no file while
+validating: it knows the algorithms and encoders by the names registries of the config
+package, which their implementations are built from (``implemented_by``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -33,50 +38,45 @@ from pydantic import (
 )
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.augment import AugmentConfig
 from xirl_core.config.base import XirlConfig
-from xirl_core.config.fields import (
-    CategoryList,
-    CategoryName,
-    ImageSize,
-    Seed,
-    canonical_name,
-)
-from xirl_core.errors import XirlError
+from xirl_core.config.fields import CategoryList, CategoryName, ImageSize, Seed
+from xirl_core.config.layers import deep_merge
+from xirl_core.config.losses import LossConfig
+from xirl_core.registry import Registry, spoken_list
 
-PRESETS: tuple[str, ...] = ("paper", "cpu")
+# Each preset is a layer over the model's defaults (which are the cpu preset's values):
+# a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
+# The loss settings are the algorithm's own (``AlgorithmSettings.presets``).
+PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
+    "preset",
+    {
+        # The reference implementation's values; the paper's text differs on several
+        # (docs/design/method.md, "The paper preset"; docs/design/presets.md lists both).
+        "paper": {
+            "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
+            "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
+            "optim": {"lr": 1e-5, "weight_decay": 1e-4, "betas": [0.9, 0.999]},
+            "augment": {"crop": {"scale": [0.8, 1.0]}},
+            "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
+        },
+        # Chosen by measurement on a 2-core CPU (docs/design/presets.md, "Why the cpu preset
+        # is what it is").
+        "cpu": {},
+    },
+    descriptions={"paper": "the reference's settings"},
+)
+
+# The encoders of ``xirl_core.models.encoders.ENCODERS`` (which implements exactly these).
+ENCODER_NAMES = Registry.of_names("encoder", ("small_cnn", "resnet18"))
 
 
 def _preset(value: Any) -> str:
-    return canonical_name("preset", value, PRESETS)
+    return PRETRAIN_PRESETS.canonical(value, fold_case=True)
 
 
 PresetName = Annotated[str, BeforeValidator(_preset)]
-
-
-def registry_name(kind: str, registry: Callable[[], Mapping[str, Any]]) -> BeforeValidator:
-    """A validator accepting the keys of a registry, imported only when validating (the
-    registries live beside torch code, which the config module should not import)."""
-
-    def check(value: Any) -> Any:
-        names = registry()
-        if value not in names:
-            raise ValueError(f"unknown {kind} {value!r}; known: {', '.join(names)}")
-        return value
-
-    return BeforeValidator(check)
-
-
-def _algorithms() -> Mapping[str, Any]:
-    from xirl_core.algos import ALGORITHMS
-
-    return ALGORITHMS
-
-
-def _encoders() -> Mapping[str, Any]:
-    from xirl_core.models.encoders import ENCODERS
-
-    return ENCODERS
 
 
 def setting_error(loc: tuple[str, ...], value: Any, message: str) -> ValidationError:
@@ -147,8 +147,8 @@ class PretrainDataConfig(XirlConfig):
 class ModelConfig(XirlConfig):
     """The encoder phi."""
 
-    encoder: Annotated[str, registry_name("encoder", _encoders)] = Field(
-        "small_cnn", description="Encoder architecture: small_cnn or resnet18."
+    encoder: Annotated[str, BeforeValidator(ENCODER_NAMES.canonical)] = Field(
+        "small_cnn", description=f"Encoder architecture: {ENCODER_NAMES.spoken()}."
     )
     width: int | None = Field(
         None,
@@ -223,11 +223,6 @@ class OptimConfig(XirlConfig):
         if not all(0.0 <= b < 1.0 for b in value):
             raise ValueError(f"Adam betas must lie in [0, 1), got {value}")
         return value
-
-
-class LossConfig(XirlConfig):
-    """The base of every algorithm's loss settings (``Algorithm.loss_config``): a
-    subclass per algorithm, its fields that algorithm's keyword arguments."""
 
 
 class TrainConfig(XirlConfig):
@@ -335,13 +330,13 @@ ADDED_OFF_VALUES: dict[str, Any] = {
 class PretrainConfig(XirlConfig):
     """One pretraining run: a run folder with its config, metrics and checkpoints."""
 
-    algo: Annotated[str, registry_name("algorithm", _algorithms)] = Field(
-        "tcc",
-        description="Representation algorithm: tcc (alias xirl), tcn, lifs, goal-classifier, "
-        "imagenet or simclr.",
+    algo: Annotated[str, BeforeValidator(ALGORITHM_SETTINGS.canonical)] = Field(
+        "tcc", description=f"Representation algorithm: {ALGORITHM_SETTINGS.spoken()}."
     )
     preset: PresetName | None = Field(
-        None, description="The preset the defaults came from (paper or cpu), as recorded."
+        None,
+        description="The preset the defaults came from "
+        f"({spoken_list(PRETRAIN_PRESETS.names())}), as recorded.",
     )
     data: PretrainDataConfig = Field(default_factory=PretrainDataConfig, description="Data.")
     model: ModelConfig = Field(default_factory=ModelConfig, description="Encoder.")
@@ -352,12 +347,6 @@ class PretrainConfig(XirlConfig):
     augment: AugmentConfig = Field(default_factory=AugmentConfig, description="Augmentation.")
     train: TrainConfig = Field(default_factory=TrainConfig, description="Training loop.")
 
-    @field_validator("algo")
-    @classmethod
-    def _canonical_algo(cls, value: str) -> str:
-        """Aliases (xirl) are stored as the algorithm's own name (tcc)."""
-        return _algorithms()[value].name
-
     @field_validator("loss", mode="before")
     @classmethod
     def _loss_of_the_algorithm(cls, value: Any, info: ValidationInfo) -> Any:
@@ -366,7 +355,7 @@ class PretrainConfig(XirlConfig):
         algo = info.data.get("algo")
         if algo is None:
             return LossConfig()
-        model = _algorithms()[algo].loss_config
+        model = ALGORITHM_SETTINGS[algo].loss_config
         if isinstance(value, model):
             return value
         if isinstance(value, LossConfig):
@@ -384,7 +373,7 @@ class PretrainConfig(XirlConfig):
 
     @model_validator(mode="after")
     def _what_the_algorithm_needs(self) -> PretrainConfig:
-        algorithm = _algorithms()[self.algo]
+        algorithm = ALGORITHM_SETTINGS[self.algo]
         if not isinstance(self.loss, algorithm.loss_config):
             raise setting_error(
                 ("loss",),
@@ -415,11 +404,7 @@ class PretrainConfig(XirlConfig):
         (``xirl_core.config.layers.check_path``); None: the field's own type."""
         if name != "loss":
             return None
-        algos = _algorithms()
-        algo = data.get("algo", "tcc")
-        if algo not in algos:
-            raise XirlError(f"unknown algorithm {algo!r}; known: {', '.join(algos)}")
-        return algos[algo].loss_config
+        return ALGORITHM_SETTINGS.get(data.get("algo", "tcc")).loss_config
 
     def fingerprint(self, resumable: frozenset[str] = RESUMABLE_FIELDS) -> dict[str, Any]:
         """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left
@@ -429,25 +414,6 @@ class PretrainConfig(XirlConfig):
             for k, v in super().fingerprint(resumable).items()
             if not (k in ADDED_OFF_VALUES and v == ADDED_OFF_VALUES[k])
         }
-
-
-# Each preset is a layer over the model's defaults (which are the cpu preset's values):
-# a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
-# The loss settings are the algorithm's own (``Algorithm.presets``).
-PRETRAIN_PRESETS: dict[str, dict[str, Any]] = {
-    # The reference implementation's values; the paper's text differs on several
-    # (docs/design/method.md, "The paper preset"; docs/design/presets.md lists both).
-    "paper": {
-        "data": {"image_size": 112, "frames_per_video": 40, "videos_per_batch": 4},
-        "model": {"encoder": "resnet18", "embedding_dim": 32, "init": "imagenet"},
-        "optim": {"lr": 1e-5, "weight_decay": 1e-4, "betas": [0.9, 0.999]},
-        "augment": {"crop": {"scale": [0.8, 1.0]}},
-        "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
-    },
-    # Chosen by measurement on a 2-core CPU (docs/design/presets.md, "Why the cpu preset
-    # is what it is").
-    "cpu": {},
-}
 
 
 def small_cnn_depth(image_size: int, final_map: int = 4) -> int:
@@ -471,19 +437,11 @@ def default_preset() -> str:
 
 def pretrain_preset(name: str, algo: str = "tcc") -> dict[str, Any]:
     """The layer of preset ``name`` for algorithm ``algo``: the shared preset, then the
-    algorithm's own values for that preset (``Algorithm.presets``) and the model
-    settings it needs (``Algorithm.required_model``), with ``algo`` and ``preset``
+    algorithm's own values for that preset (``AlgorithmSettings.presets``) and the model
+    settings it needs (``AlgorithmSettings.required_model``), with ``algo`` and ``preset``
     recorded in it."""
-    from xirl_core.algos import ALGORITHMS
-    from xirl_core.config.layers import deep_merge
-
-    try:
-        name = _preset(name)
-    except ValueError as exc:
-        raise XirlError(str(exc)) from None
-    if algo not in ALGORITHMS:
-        raise XirlError(f"unknown algorithm {algo!r}; known: {', '.join(ALGORITHMS)}")
-    algorithm = ALGORITHMS[algo]
+    name = _preset(name)  # an UnknownNameError is an XirlError too
+    algorithm = ALGORITHM_SETTINGS.get(algo)
     own = algorithm.presets.get(name, {})
     if algorithm.required_model:
         own = deep_merge(own, {"model": algorithm.required_model})
