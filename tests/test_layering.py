@@ -1,10 +1,12 @@
-"""The three layers import only downwards: xirl_cli -> xirl_core -> xmagical; and inside
+"""The three layers import only downwards: xirl_cli -> xirl_core -> xmagical; inside
 the core, the packages that use a pretraining run do not import the trainer, nor the
-data package RL."""
+data package RL; and ``xirl_core.config`` is a leaf of xirl_core."""
 
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -21,9 +23,14 @@ CORE_FORBIDDEN = {
     "xirl_core/rl": {"xirl_core.pretrain"},
     "xirl_core/data": {"xirl_core.rl"},
 }
-# The one import across those lines on purpose: ``collect --policy checkpoint:PATH``
-# records demos with a trained SAC policy, loaded (lazily) from RL.
+# The one module imported across those lines on purpose: ``collect --policy checkpoint:PATH``
+# records demos with a trained SAC policy, found and loaded (lazily) by RL's module.
 ALLOWED = {("xirl_core/data/collect.py", "xirl_core.rl.checkpoint_policy")}
+OURS = ("xirl_core", "xirl_cli")
+# What xirl_core.config may import of ours besides its own modules: small leaf modules,
+# which import nothing of ours but the errors (so nothing comes back in through them).
+# (xmagical, the layer below, imports nothing of ours either.)
+CONFIG_LEAVES = {"xirl_core.errors", "xirl_core.registry", "xirl_core.io"}
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -46,6 +53,15 @@ def imported_packages(path: Path) -> set[str]:
 
 def is_within(name: str, module: str) -> bool:
     return name == module or name.startswith(f"{module}.")
+
+
+def ours(module: str) -> bool:
+    return module.split(".")[0] in OURS
+
+
+def module_file(module: str) -> Path:
+    path = ROOT / Path(*module.split("."))
+    return path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
 
 
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
@@ -82,6 +98,41 @@ def test_the_allowed_imports_exist():
         assert name in imported_modules(ROOT / rel), (rel, name)
 
 
+def test_config_imports_nothing_of_ours_but_config_and_leaf_modules():
+    """No cycle through the configs (algos <-> config.pretrain, config.collect <->
+    rl.checkpoint_policy), and no I/O of other modules in a validator: names of
+    registries come from names registries in config (``implemented_by`` below)."""
+    files = sorted((ROOT / "xirl_core" / "config").rglob("*.py"))
+    assert files
+    offenders = {}
+    for f in files:
+        bad = {
+            m
+            for m in imported_modules(f)
+            if ours(m) and m != "xirl_core" and not m.startswith("xirl_core.config")
+        }
+        bad = {m for m in bad if m not in CONFIG_LEAVES and module_file(m).exists()}
+        if bad:
+            offenders[str(f.relative_to(ROOT))] = sorted(bad)
+    assert not offenders
+
+
+@pytest.mark.parametrize("module", sorted(CONFIG_LEAVES))
+def test_the_leaf_modules_config_uses_are_leaves(module):
+    path = module_file(module)
+    imported = {m for m in imported_modules(path) if ours(m) and module_file(m).exists()}
+    assert imported <= {"xirl_core.errors"}, (module, imported)
+
+
+def test_the_configs_load_without_torch():
+    code = (
+        "import sys, xirl_core.config.pretrain, xirl_core.config.rl, xirl_core.config.collect;"
+        "print('torch' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False", out.stderr
+
+
 def test_the_scan_sees_imports(tmp_path):
     probe = tmp_path / "probe.py"
     probe.write_text(
@@ -92,3 +143,9 @@ def test_the_scan_sees_imports(tmp_path):
     assert imported_modules(probe) >= {"xirl_core.data.x", "xirl_core.pretrain"}
     assert is_within("xirl_core.pretrain.trainer", "xirl_core.pretrain")
     assert not is_within("xirl_core.pretrained", "xirl_core.pretrain")
+    probe.write_text("import xirl_cli.main\ndef f():\n    from xirl_core.algos import ALGORITHMS\n")
+    assert imported_modules(probe) == {
+        "xirl_cli.main",
+        "xirl_core.algos",
+        "xirl_core.algos.ALGORITHMS",
+    }

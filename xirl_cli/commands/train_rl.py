@@ -20,12 +20,17 @@ from xirl_cli.interrupts import interruptible
 from xirl_cli.options import ConfigFileOption, LayeredDeviceOption, ResumeOption, SetOption
 from xirl_cli.progress import RunProgress
 from xirl_cli.resume import refuse_existing, resume_base
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
+from xirl_core.config.fields import EMBODIMENTS
 from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import (
+    BUILT_IN_REWARDS,
     CPU_OVERRIDES,
     PAPER_OVERRIDES,
     PAPER_STEPS,
+    REWARD_KIND_NAMES,
+    SAC_PRESETS,
     RLConfig,
     rl_preset_layer,
 )
@@ -33,6 +38,13 @@ from xirl_core.folder_kinds import RL_RUN
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.run_folder import CONFIG_FILE, read_metrics
 from xirl_core.run_names import rl_run_name
+
+# What --reward takes: the kinds that need no model, or an algorithm's learned reward.
+REWARD_HELP = (
+    f"{REWARD_KIND_NAMES.spoken(None, names=BUILT_IN_REWARDS)}, or an algorithm "
+    f"({', '.join(ALGORITHM_SETTINGS.primary_names())}) whose pretraining run gives the "
+    "learned reward"
+)
 
 
 def field_default(name: str) -> str:
@@ -74,16 +86,12 @@ def train_rl(
     embodiment: Annotated[
         str | None,
         typer.Option(
-            help="Embodiment that learns: gripper, shortstick, mediumstick, longstick "
-            "(required unless --resume)."
+            help=f"Embodiment that learns: {', '.join(EMBODIMENTS)} (required unless --resume)."
         ),
     ] = None,
     reward: Annotated[
         str | None,
-        typer.Option(
-            help="env (sparse), debris_height (hand-made), or an algorithm (tcc) "
-            "whose pretraining run gives the learned reward (default: env)."
-        ),
+        typer.Option(help=f"{REWARD_HELP} (default: env)."),
     ] = None,
     pretrained: Annotated[
         Path | None,
@@ -111,9 +119,7 @@ def train_rl(
     ] = None,
     preset: Annotated[
         str | None,
-        typer.Option(
-            help="paper (the paper's SAC) or cpu (default: paper with a CUDA GPU, cpu without)."
-        ),
+        typer.Option(help=f"{SAC_PRESETS.spoken()} (default: paper with a CUDA GPU, cpu without)."),
     ] = None,
     config_file: ConfigFileOption = None,
     sets: SetOption = None,

@@ -10,15 +10,20 @@ needs of it is declared here, as class attributes it reads:
 | attribute | default | what the trainer does with it |
 |---|---|---|
 | ``frame_sampler`` | - | the ``FRAME_SAMPLERS`` name that picks each video's frames |
-| ``loss_config`` | - | the pydantic model of the ``loss`` settings |
-| ``presets`` | {} | its layer over each shared preset (frames per video, iterations...) |
-| ``required_model`` | {} | model settings it needs (a 1-logit head, no head), validated |
-| ``trains`` | True | False: no iterations, the encoder as initialised is the model |
+| ``loss_config`` | (config) | the pydantic model of the ``loss`` settings |
+| ``presets`` | (config) | its layer over each shared preset (frames per video, iterations...) |
+| ``required_model`` | (config) | model settings it needs (a 1-logit head, no head), validated |
+| ``trains`` | (config) | False: no iterations, the encoder as initialised is the model |
 | ``uses_features`` | False | ``_loss`` also gets the pooled backbone features (B, T, F) |
 | ``feature_maps`` | False | with ``uses_features``: the encoder's stage maps instead |
 | ``second_view`` | False | the batch carries a second, independent augmentation of its frames |
 | ``augment_per_frame`` | False | augmentation draws per frame instead of per video |
 | ``reward_kind`` | goal_distance | the ``xirl_core.reward`` kind ``embed-goal`` writes |
+
+The four marked (config) are what the configs need too, so they are not written in the
+class: they are read, by the class's ``name``, from its entry of
+``xirl_core.config.algorithms.ALGORITHM_SETTINGS`` (which the config validates against
+without importing torch code), whenever they are asked for.
 
 ``feature_maps`` may also be set per instance, by a setting (LIFS's ``loss.decoder``);
 the stage maps are a list of (B * T, C_i, H_i, W_i), the encoder's first stage first
@@ -37,7 +42,8 @@ from typing import Any, ClassVar
 import torch
 from torch import nn
 
-from xirl_core.config.pretrain import LossConfig
+from xirl_core.config.algorithms import ALGORITHM_SETTINGS
+from xirl_core.config.losses import LossConfig
 
 
 @dataclass(frozen=True)
@@ -61,36 +67,43 @@ class VideoBatch:
         )
 
 
+class _FromSettings:
+    """A class attribute that is the algorithm's ``AlgorithmSettings`` field of the same
+    name, looked up by the class's ``name`` when read (from the class or an instance),
+    so the settings may be registered before or after the class is defined."""
+
+    def __set_name__(self, owner: type, attr: str) -> None:
+        self.attr = attr
+
+    def __get__(self, obj: object, cls: type[Algorithm]) -> Any:
+        return getattr(ALGORITHM_SETTINGS.get(cls.name), self.attr)
+
+
 class Algorithm(abc.ABC):
     """A representation-learning algorithm: ``name``, ``frame_sampler``, ``_loss``."""
 
     name: ClassVar[str]
     frame_sampler: ClassVar[str]  # a key of xirl_core.data.samplers.FRAME_SAMPLERS
-    loss_config: ClassVar[type[LossConfig]]  # its `loss` settings
-    # False: the encoder is used as initialised (no iterations), e.g. ImageNet features.
-    trains: ClassVar[bool] = True
-    # preset name -> a settings layer over that shared preset (frames per video, iterations...)
-    presets: ClassVar[dict[str, dict[str, Any]]] = {}
-    # model setting -> the value this algorithm needs (in every preset, and validated)
-    required_model: ClassVar[dict[str, Any]] = {}
+    # ALGORITHM_SETTINGS[name]'s (AlgorithmSettings documents them).
+    loss_config: ClassVar[type[LossConfig]] = _FromSettings()  # type: ignore[assignment]
+    presets: ClassVar[Mapping[str, Mapping[str, Any]]] = _FromSettings()  # type: ignore[assignment]
+    required_model: ClassVar[Mapping[str, Any]] = _FromSettings()  # type: ignore[assignment]
+    trains: ClassVar[bool] = _FromSettings()  # type: ignore[assignment]
     uses_features: ClassVar[bool] = False
     feature_maps: bool = False  # not a ClassVar: an instance's setting may choose it
     second_view: ClassVar[bool] = False
     augment_per_frame: ClassVar[bool] = False
     reward_kind: ClassVar[str] = "goal_distance"  # a key of xirl_core.reward.REWARD_KINDS
 
-    def __init__(self, generator: torch.Generator | None = None) -> None:
+    def __init__(self, *, generator: torch.Generator | None = None) -> None:
+        """A subclass takes its ``loss_config`` fields as keyword-only arguments without
+        defaults, then ``generator``: one way to build every algorithm, from settings
+        validated once, with one set of defaults, the config's
+        (``cls(**config.loss.model_dump(), generator=g)``, ``xirl_core.pretrain.factory``)."""
         # Draws of a stochastic loss (None: torch's global generator); the trainer
         # checkpoints it. State that advances with every batch, not a setting.
         self.generator = generator
         self.modules = nn.ModuleDict()
-
-    @classmethod
-    def from_settings(
-        cls, settings: Mapping[str, Any], generator: torch.Generator | None = None
-    ) -> Algorithm:
-        """The algorithm with its ``loss_config`` fields as plain keyword arguments."""
-        return cls(**settings, generator=generator)
 
     def setup(self, encoder: nn.Module) -> None:  # noqa: B027 (a hook; default: nothing)
         """Build the algorithm's own modules for ``encoder`` (its ``feature_dim``,
