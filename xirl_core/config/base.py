@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import yaml
 from pydantic import BaseModel, ConfigDict, model_validator
@@ -27,6 +27,12 @@ class XirlConfig(BaseModel):
     """A validated, YAML-serialisable settings object."""
 
     model_config = ConfigDict(extra="forbid", validate_default=True, validate_assignment=True)
+
+    # Settings added after folders of this config were first written, with the value
+    # that means "off" (what those folders did, and what their files, lacking the key,
+    # load as): left out of the fingerprint at that value, so those folders fingerprint
+    # as they always did (and resume); any other value shows as a difference.
+    added_off_values: ClassVar[Mapping[str, Any]] = {}
 
     @model_validator(mode="before")
     @classmethod
@@ -72,11 +78,14 @@ class XirlConfig(BaseModel):
 
     def fingerprint(self, resumable: frozenset[str] = frozenset()) -> dict[str, Any]:
         """Flattened settings (dotted keys) a resumed run must share: every field but
-        those named in ``resumable`` (a name also covers the fields nested under it)."""
+        those named in ``resumable`` (a name also covers the fields nested under it) and
+        those of ``added_off_values`` at their "off" value."""
+        off = self.added_off_values
         return {
             k: v
             for k, v in flatten(self.to_dict()).items()
             if not any(k == r or k.startswith(f"{r}.") for r in resumable)
+            and not (k in off and v == off[k])
         }
 
     @classmethod

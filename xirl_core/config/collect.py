@@ -11,8 +11,9 @@ embodiment only) and refuses other embodiments.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import BeforeValidator, Field
 
@@ -76,6 +77,8 @@ class CollectConfig(XirlConfig):
     """One ``xirl collect`` run. Demo ``i`` of an embodiment depends only on the generator
     settings (``generator_settings``), the embodiment and ``i``; never on ``workers``."""
 
+    added_off_values: ClassVar[Mapping[str, Any]] = ADDED_OFF_VALUES
+
     embodiments: EmbodimentList = Field(
         default_factory=lambda: list(EMBODIMENTS),
         description=f"Embodiments to collect, comma-separated ({', '.join(EMBODIMENTS)}).",
@@ -129,24 +132,13 @@ class CollectConfig(XirlConfig):
         False, description="Delete an existing dataset in --out first, whatever its settings."
     )
 
-    def fingerprint(self, resumable: frozenset[str] = frozenset()) -> dict[str, Any]:
-        """Flattened settings, ``ADDED_OFF_VALUES`` left out where they are off."""
-        return {
-            k: v
-            for k, v in super().fingerprint(resumable).items()
-            if not (k in ADDED_OFF_VALUES and v == ADDED_OFF_VALUES[k])
-        }
-
     def generator_settings(self, policy_sha256: str | None = None) -> dict[str, Any]:
         """The settings a dataset folder must keep for its demos to stay comparable; with
         a checkpoint policy also ``policy_sha256``, the checkpoint file's digest (the
         caller's, who read the file: a config reads none), so demos of a retrained
         policy are not mixed into the same folder; and the env's ``physics`` version, so
         demos of an earlier physics model are not either."""
-        settings = {k: v for k, v in self.to_dict().items() if k not in RUN_ONLY_FIELDS}
-        for key, off in ADDED_OFF_VALUES.items():  # datasets made before the setting existed
-            if settings.get(key) == off:
-                del settings[key]
+        settings = self.fingerprint(RUN_ONLY_FIELDS)  # the fields are flat: no dotted keys
         settings["physics"] = PHYSICS_VERSION
         if is_checkpoint_policy(self.policy):
             if policy_sha256 is None:

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import (
     BeforeValidator,
@@ -316,10 +316,8 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
 )
 
 
-# Settings added after run folders were first written, with the value that means "off"
-# (what those runs did, and what their config.yaml, lacking the key, loads as): left out
-# of the fingerprint at that value, so those runs fingerprint as they always did (and
-# resume); any other value shows as a difference.
+# Settings added after run folders were first written, with their "off" value
+# (``XirlConfig.added_off_values``).
 ADDED_OFF_VALUES: dict[str, Any] = {
     "data.short_videos": "cut",
     "train.early_stopping_patience": None,
@@ -329,6 +327,8 @@ ADDED_OFF_VALUES: dict[str, Any] = {
 
 class PretrainConfig(XirlConfig):
     """One pretraining run: a run folder with its config, metrics and checkpoints."""
+
+    added_off_values: ClassVar[Mapping[str, Any]] = ADDED_OFF_VALUES
 
     algo: Annotated[str, BeforeValidator(ALGORITHM_SETTINGS.canonical)] = Field(
         "tcc", description=f"Representation algorithm: {ALGORITHM_SETTINGS.spoken()}."
@@ -409,11 +409,7 @@ class PretrainConfig(XirlConfig):
     def fingerprint(self, resumable: frozenset[str] = RESUMABLE_FIELDS) -> dict[str, Any]:
         """Flattened settings that a resumed run must share (``RESUMABLE_FIELDS`` left
         out, and ``ADDED_OFF_VALUES`` where they are off)."""
-        return {
-            k: v
-            for k, v in super().fingerprint(resumable).items()
-            if not (k in ADDED_OFF_VALUES and v == ADDED_OFF_VALUES[k])
-        }
+        return super().fingerprint(resumable)
 
 
 def small_cnn_depth(image_size: int, final_map: int = 4) -> int:
