@@ -74,51 +74,12 @@ def run_episode(
     states = [np.asarray(state, np.float32)]
     actions: list[np.ndarray] = []
     rewards: list[float] = []
-    solved = False
+    solved, tail = False, 0  # tail: the steps still to record once the task is done
     while True:
         action = np.asarray(policy.act(inner), dtype=np.float32).reshape(-1)
         state, reward, terminated, truncated, info = env.step(action)
-        actions.append(action)
-        rewards.append(float(reward))
-        states.append(np.asarray(state, np.float32))
-        frames.append(inner.render_view(view, resolution=image_size))
-        if info["eval_score"] >= SOLVED_SCORE:
-            solved = True
-            break
-        if terminated or truncated:
-            break
-    if solved and after_solved > 0 and not (terminated or truncated):
-        tail = (frames, states, actions, rewards)
-        _step_back(env, policy_rng, after_solved, view, image_size, *tail)
-    return Episode(
-        frames=np.stack(frames),
-        states=np.stack(states),
-        actions=np.stack(actions).astype(np.float32),
-        rewards=np.asarray(rewards, np.float32),
-        solved=solved,
-    )
-
-
-def _step_back(
-    env: gym.Env,
-    rng: np.random.Generator,
-    most: int,
-    view: str,
-    image_size: int,
-    frames: list[np.ndarray],
-    states: list[np.ndarray],
-    actions: list[np.ndarray],
-    rewards: list[float],
-) -> None:
-    """Appends up to ``most`` steps of ``StepBack`` to the lists, while the task stays done."""
-    inner = env.unwrapped
-    steps = int(rng.integers(0, most + 1))
-    policy = StepBack(int(env.action_space.shape[0]))
-    policy.reset(inner, rng)
-    for _ in range(steps):
-        action = np.asarray(policy.act(inner), dtype=np.float32).reshape(-1)
-        state, reward, terminated, truncated, info = env.step(action)
-        if info["eval_score"] < SOLVED_SCORE:
+        done = info["eval_score"] >= SOLVED_SCORE
+        if solved and not done:
             break  # a block left the goal: the demo ends at the last finished frame
         actions.append(action)
         rewards.append(float(reward))
@@ -126,3 +87,20 @@ def _step_back(
         frames.append(inner.render_view(view, resolution=image_size))
         if terminated or truncated:
             break
+        if solved:
+            tail -= 1
+        elif done:
+            solved = True
+            if after_solved > 0:
+                tail = int(policy_rng.integers(0, after_solved + 1))
+                policy = StepBack(int(env.action_space.shape[0]))
+                policy.reset(inner, policy_rng)
+        if solved and tail == 0:
+            break
+    return Episode(
+        frames=np.stack(frames),
+        states=np.stack(states),
+        actions=np.stack(actions).astype(np.float32),
+        rewards=np.asarray(rewards, np.float32),
+        solved=solved,
+    )

@@ -17,6 +17,7 @@ import numpy as np
 from xmagical.experts.base import Policy
 from xmagical.experts.control import Steering, drive_to
 from xmagical.experts.noise import TOP_SPEED_A0
+from xmagical.experts.scene import SceneView
 
 ARRIVED = 0.08  # stand still this close to the chosen spot
 SPOT_X = (-0.8, 0.8)
@@ -37,21 +38,21 @@ class StepBack(Policy):
         self.rng = rng
         self.spot = (float(rng.uniform(*SPOT_X)), float(rng.uniform(*SPOT_Y)))
         self.prev_angle: float | None = None
-        self.wait = LET_GO_STEPS if self.action_dim > 2 else 0
+        self.let_go = LET_GO_STEPS if self.action_dim > 2 else 0
+        self.steps = 0
 
     def act(self, env) -> np.ndarray:
-        body = env.robot.body
-        pose = (body.position.x, body.position.y, body.angle)
-        omega = 0.0 if self.prev_angle is None else (body.angle - self.prev_angle) * 8.0
-        self.prev_angle = body.angle
+        scene = SceneView(env, self.prev_angle)
+        pose, omega = scene.robot_pose, scene.robot_omega
+        self.prev_angle = pose[2]
         action = np.zeros(self.action_dim, dtype=np.float32)
         if self.action_dim > 2:
             action[2] = OPEN
-        if self.wait > 0:
-            self.wait -= 1
-        elif self.wait > -BACK_OUT_STEPS:  # straight back first: a turn near the goal
-            self.wait -= 1  # swings the blade or fingers across the blocks
-            action[0] = -0.5 * TOP_SPEED_A0
+        t, self.steps = self.steps, self.steps + 1
+        if t < self.let_go:
+            pass  # fingers opening
+        elif t < self.let_go + BACK_OUT_STEPS:  # straight back first: a turn near the
+            action[0] = -0.5 * TOP_SPEED_A0  # goal swings the blade or fingers across blocks
         elif math.hypot(self.spot[0] - pose[0], self.spot[1] - pose[1]) > ARRIVED:
             a0, a1 = drive_to(pose, omega, self.spot, self.steering, reverse_ok=True)
             action[0], action[1] = TOP_SPEED_A0 * a0, a1
