@@ -20,12 +20,15 @@ REASON_CHARS = 160  # torch's messages run long; the start says what failed
 UNPICKLER = "WeightsUnpickler error:"  # where torch's detail starts in a weights_only refusal
 
 
-def load_torch_checkpoint(path: Path, map_location: str | torch.device = "cpu") -> Any:
+def load_torch_checkpoint(
+    path: Path, map_location: str | torch.device = "cpu", mmap: bool = False
+) -> Any:
     """``torch.load(path, weights_only=True)``: tensors and plain values, no pickled
-    objects. Raises ``CorruptCheckpointError`` for a file that does not load."""
+    objects (``mmap``: tensors mapped from the file, not read, for a look at its plain
+    values). Raises ``CorruptCheckpointError`` for a file that does not load."""
     path = Path(path)
     try:
-        return torch.load(path, map_location=map_location, weights_only=True)
+        return torch.load(path, map_location=map_location, weights_only=True, mmap=mmap)
     except FileNotFoundError:
         raise RunError(f"checkpoint not found: {path}") from None
     except Exception as exc:  # torch raises several types for a damaged file

@@ -28,7 +28,7 @@ import torch
 
 from xirl_core.checkpoint_files import load_torch_checkpoint
 from xirl_core.errors import CorruptCheckpointError, XirlError
-from xirl_core.io import is_temp_name, temp_sibling
+from xirl_core.io import is_temp_name, temp_sibling, write_synced
 from xirl_core.rl.buffer import ReplayBuffer
 
 LATEST = "latest.pt"
@@ -55,10 +55,7 @@ def save_checkpoint(folder: Path, state: dict[str, Any], buffer: ReplayBuffer, t
     latest, previous = folder / LATEST, folder / PREVIOUS
     staged = temp_sibling(latest)
     try:
-        with open(staged, "wb") as f:
-            f.write(buf.getvalue())
-            f.flush()
-            os.fsync(f.fileno())
+        write_synced(staged, buf.getvalue())
         if latest.exists():
             os.replace(latest, previous)
         os.replace(staged, latest)
@@ -71,11 +68,12 @@ def save_checkpoint(folder: Path, state: dict[str, Any], buffer: ReplayBuffer, t
 
 
 def _named_buffers(folder: Path) -> list[str]:
-    """The buffer folders the checkpoints of ``folder`` name (a corrupt one names none)."""
+    """The buffer folders the checkpoints of ``folder`` name (a corrupt one names none).
+    Memory-mapped: only the name is read, not the networks and optimisers."""
     names = []
     for path in (folder / LATEST, folder / PREVIOUS):
         try:
-            names.append(_read_state(path)["buffer_dir"])
+            names.append(_read_state(path, mmap=True)["buffer_dir"])
         except (XirlError, FileNotFoundError):
             pass
     return names
@@ -105,8 +103,8 @@ class Restored:
     skipped: list[tuple[Path, str]] = field(default_factory=list)
 
 
-def _read_state(path: Path) -> dict[str, Any]:
-    state = load_torch_checkpoint(path)
+def _read_state(path: Path, mmap: bool = False) -> dict[str, Any]:
+    state = load_torch_checkpoint(path, mmap=mmap)
     if not isinstance(state, dict) or not isinstance(state.get("buffer_dir"), str):
         raise CorruptCheckpointError(f"checkpoint {path} is corrupt (it names no replay buffer)")
     return state
