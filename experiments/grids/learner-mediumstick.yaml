@@ -1,0 +1,29 @@
+# The first RL on the corrected physics, held-out mediumstick, seed 0: the sparse env
+# reward with the cpu SAC (0.5 updates per env step) and with the reference's 1 update
+# per step, and the TCC reward of the best recipe found by the scene check (112 px
+# demos, padded short videos: levers-combo.yaml, same cells) with the cpu SAC. Run as
+# two slices side by side, one job each, so the encoder's chain does not wait behind
+# the env runs (which start first in one sweep):
+#
+#   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner --only 'tcc-mediumstick-s0-cb537928'
+#   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner --only 'env-*'
+setting: cross
+axes:
+  algorithms: [tcc, env]
+  embodiments: [mediumstick]
+  seeds: [0]
+  presets: [cpu]
+  variants:
+    utd05: {pretrain: [data.image_size=112, data.short_videos=pad]}
+    utd1:
+      pretrain: [data.image_size=112, data.short_videos=pad]
+      train-rl: [updates_per_step=1.0]
+stages:
+  collect:
+    set: [num_demos=120, image_size=112, workers=1]
+  pretrain:
+    set: [train.num_threads=1, train.eval_videos=12]
+  embed-goal: {}
+  eval-alignment:
+    set: [max_videos=12, scenes=true]
+  train-rl: {}
