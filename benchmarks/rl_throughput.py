@@ -40,7 +40,7 @@ import torch
 
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
-from xirl_core.config.rl import SAC_PRESETS, SACConfig, rl_preset
+from xirl_core.config.rl import SACConfig, rl_preset
 from xirl_core.encoder_runs import build_encoder
 from xirl_core.models.embedder import Embedder
 from xirl_core.models.precision import FastEncoder, cpu_has_bf16_units
@@ -106,7 +106,7 @@ def reward_model(preset: str, bf16_encoder: bool = False) -> GoalDistanceReward:
 
 def loop_rate(case: LoopCase, seconds: float, threads: int) -> tuple[float, float]:
     """(env steps per wall second, per CPU second) of train_sac after its seed steps."""
-    sac = SAC_PRESETS[case.preset]
+    sac = rl_preset(case.preset, EMBODIMENT).sac
     seed_steps = min(sac.batch_size, 256)  # sampling is with replacement
     config = rl_preset(
         case.preset,
@@ -170,7 +170,7 @@ def main() -> None:
 
     for preset in presets:
         for precision in ("fp32", "bf16"):
-            sac = SAC_PRESETS[preset].model_copy(update={"precision": precision})
+            sac = rl_preset(preset, EMBODIMENT).sac.model_copy(update={"precision": precision})
             rate = update_rate(sac, args.seconds)
             show("update", (preset, precision, "-"), rate, "updates")
     for preset in presets:

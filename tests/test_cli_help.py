@@ -85,7 +85,7 @@ def test_name_lists_in_help_come_from_the_registries():
     from xirl_core.algos import ALGORITHMS
     from xirl_core.config.fields import EMBODIMENTS
     from xirl_core.config.pretrain import PRETRAIN_PRESETS, ModelConfig
-    from xirl_core.config.rl import SAC_PRESETS
+    from xirl_core.config.rl import RL_PRESETS
     from xirl_core.models.encoders import ENCODERS
     from xirl_core.reward.distances import DISTANCES
     from xirl_core.rl.rewards import REWARDS
@@ -103,7 +103,7 @@ def test_name_lists_in_help_come_from_the_registries():
         (ModelConfig.model_fields["encoder"].description, ENCODERS),
         (RLConfig.model_fields["reward"].description, REWARDS),
         (help_of(["pretrain"], "--preset"), PRETRAIN_PRESETS),
-        (help_of(["train-rl"], "--preset"), SAC_PRESETS),
+        (help_of(["train-rl"], "--preset"), RL_PRESETS),
         (help_of(["train-rl"], "--embodiment"), EMBODIMENTS),
         (help_of(["collect"], "--embodiments"), EMBODIMENTS),
         (help_of(["collect"], "--policy"), POLICIES),

@@ -98,3 +98,38 @@ def test_yaml_layer_errors(tmp_path):
     assert read_yaml_layer(tmp_path / "empty.yaml") == {}
     with pytest.raises(XirlError, match="unknown preset 'gpu'"):
         pretrain_preset("gpu")
+
+
+def test_flag_layer_nests_dotted_keys_and_leaves_out_unset_flags():
+    from xirl_core.config.layers import flag_layer
+
+    layer = flag_layer({"data.root": "d", "data.holdout": None, "train.max_iters": 5, "algo": None})
+    assert layer == {"data": {"root": "d"}, "train": {"max_iters": 5}}
+    assert flag_layer({"seed": 0, "device": None}) == {"seed": 0}  # 0 is a value, not unset
+
+
+def test_a_config_file_naming_the_algorithm_gets_its_preset_values(tmp_path):
+    """The preset is chosen after the file is read: a file with algo: tcn gets TCN's own
+    preset values (40 frames per video), as --algo tcn would."""
+    from xirl_cli.commands.pretrain import resolve_config
+
+    file = tmp_path / "tcn.yaml"
+    file.write_text("algo: tcn\n")
+    by_file = resolve_config("cpu", file, {}, [], None)
+    by_flag = resolve_config("cpu", None, {"algo": "tcn"}, [], None)
+    assert by_file.algo == by_flag.algo == "tcn"
+    assert by_file.data.frames_per_video == by_flag.data.frames_per_video == 40
+    assert resolve_config("cpu", None, {}, [], None).data.frames_per_video != 40
+
+
+def test_rl_presets_are_layers_over_the_defaults():
+    """Both presets are plain layers (no model instances): cpu changes the run's
+    settings only, paper the SAC networks too; both take the paper's step budget."""
+    from xirl_core.config.rl import PAPER_STEPS, RL_PRESETS, RLConfig, SACConfig, rl_preset
+
+    assert all(isinstance(RL_PRESETS[name], dict) for name in RL_PRESETS.names())
+    cpu, paper = rl_preset("cpu", "gripper"), rl_preset("paper", "gripper")
+    assert cpu.sac == SACConfig() and cpu.updates_per_step == 0.5 and cpu.eval_episodes == 20
+    assert paper.sac.hidden_sizes == [1024, 1024] and paper.sac.batch_size == 1024
+    assert paper.updates_per_step == RLConfig.model_fields["updates_per_step"].default
+    assert cpu.steps == paper.steps == PAPER_STEPS["gripper"]

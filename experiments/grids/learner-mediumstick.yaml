@@ -2,11 +2,12 @@
 # reward with the cpu SAC (0.5 updates per env step) and with the reference's 1 update
 # per step, and the TCC reward of the best recipe found by the scene check (112 px
 # demos, padded short videos: levers-combo.yaml, same cells) with the cpu SAC. Run as
-# two slices side by side, one job each, so the encoder's chain does not wait behind
-# the env runs (which start first in one sweep):
+# two slices side by side, one job each and each in its own folder (a sweep locks its
+# folder), so the encoder's chain does not wait behind the env runs, which start first
+# in one sweep:
 #
 #   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner --only 'tcc-mediumstick-s0-cb537928'
-#   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner --only 'env-*'
+#   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner-env --only 'env-*'
 setting: cross
 axes:
   algorithms: [tcc, env]

@@ -8,6 +8,7 @@ preset, so a killed run continues as it was started.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -16,11 +17,11 @@ from rich.console import Console
 
 from xirl_cli.errors import user_errors
 from xirl_cli.interrupts import interruptible
+from xirl_cli.layered import resolve_command_config
 from xirl_cli.options import ConfigFileOption, LayeredDeviceOption, ResumeOption, SetOption
 from xirl_cli.progress import RunProgress
 from xirl_cli.resume import refuse_existing, resume_base
 from xirl_core.config.algorithms import ALGORITHM_SETTINGS
-from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import (
     PRETRAIN_PRESETS,
     PretrainConfig,
@@ -29,7 +30,7 @@ from xirl_core.config.pretrain import (
     pretrain_preset,
 )
 from xirl_core.folder_kinds import PRETRAINING_RUN
-from xirl_core.run_folder import CONFIG_FILE, read_metadata, read_metrics
+from xirl_core.run_folder import read_metadata, read_metrics
 from xirl_core.run_names import pretrain_run_name
 
 
@@ -81,19 +82,19 @@ def resolve_config(
     sets: list[str],
     resume_from: Path | None,
 ) -> PretrainConfig:
-    """The layers in order: preset (or the resumed run's config), file, flags, --set."""
-    if resume_from is not None:
-        base = read_yaml_layer(resume_from / CONFIG_FILE)
-    else:
-        base = pretrain_preset(preset or default_preset(), str(flags.get("algo", "tcc")))
-    layers = [base]
-    if config_file is not None:
-        layers.append(read_yaml_layer(config_file))
-    layers.append(flags)
-    return resolve_layers(PretrainConfig, *layers, sets=sets)
+    """The layers in order: preset (or the resumed run's config), file, flags, --set;
+    the preset is the one of the algorithm the file or the flags name."""
+
+    def preset_layer(named: Mapping[str, Any]) -> dict[str, Any]:
+        return pretrain_preset(preset or default_preset(), str(named.get("algo", "tcc")))
+
+    return resolve_command_config(
+        PretrainConfig, preset=preset_layer, resumed=resume_from, config_file=config_file,
+        flags=flags, sets=sets,
+    )  # fmt: skip
 
 
-def shorthand_layer(
+def shorthand_flags(
     data: Path | None,
     holdout: str | None,
     embodiments: str | None,
@@ -101,17 +102,15 @@ def shorthand_layer(
     max_iters: int | None,
     device: str | None,
 ) -> dict[str, Any]:
-    """The flags given, as a nested layer (flags left out change nothing)."""
-    layer: dict[str, Any] = {}
-    section = {"root": data, "holdout": holdout, "embodiments": embodiments}
-    if any(v is not None for v in section.values()):
-        layer["data"] = {k: (str(v) if k == "root" else v) for k, v in section.items() if v}
-    if algo is not None:
-        layer["algo"] = algo
-    train = {"max_iters": max_iters, "device": device}
-    if any(v is not None for v in train.values()):
-        layer["train"] = {k: v for k, v in train.items() if v is not None}
-    return layer
+    """The flags by the dotted keys they set (None: left out, changes nothing)."""
+    return {
+        "data.root": str(data) if data is not None else None,
+        "data.holdout": holdout or None,
+        "data.embodiments": embodiments or None,
+        "algo": algo,
+        "train.max_iters": max_iters,
+        "train.device": device,
+    }
 
 
 def pretrain(
@@ -168,7 +167,7 @@ def pretrain(
     """
     console = Console(stderr=True)
     with user_errors(as_settings=True):
-        flags = shorthand_layer(data, holdout, embodiments, algo, max_iters, device)
+        flags = shorthand_flags(data, holdout, embodiments, algo, max_iters, device)
         resume_from = resume_base(out, preset, PRETRAINING_RUN) if resume else None
         config = resolve_config(preset, config_file, flags, sets or [], resume_from)
         run_dir = out if out is not None else default_out(config)

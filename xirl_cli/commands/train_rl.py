@@ -9,6 +9,7 @@ reward of the pretraining run ``xirl pretrain --holdout EMB --algo ALGO`` wrote,
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -17,26 +18,24 @@ from rich.console import Console
 
 from xirl_cli.errors import fail, user_errors
 from xirl_cli.interrupts import interruptible
+from xirl_cli.layered import resolve_command_config
 from xirl_cli.options import ConfigFileOption, LayeredDeviceOption, ResumeOption, SetOption
 from xirl_cli.progress import RunProgress
 from xirl_cli.resume import refuse_existing, resume_base
 from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.fields import EMBODIMENTS
-from xirl_core.config.layers import read_yaml_layer, resolve_layers
 from xirl_core.config.pretrain import default_preset
 from xirl_core.config.rl import (
     BUILT_IN_REWARDS,
-    CPU_OVERRIDES,
-    PAPER_OVERRIDES,
     PAPER_STEPS,
     REWARD_KIND_NAMES,
-    SAC_PRESETS,
+    RL_PRESETS,
     RLConfig,
     rl_preset_layer,
 )
 from xirl_core.folder_kinds import RL_RUN
 from xirl_core.folder_lock import check_unlocked
-from xirl_core.run_folder import CONFIG_FILE, read_metrics
+from xirl_core.run_folder import read_metrics
 from xirl_core.run_names import rl_run_name
 
 # What --reward takes: the kinds that need no model, or an algorithm's learned reward.
@@ -59,8 +58,8 @@ def preset_steps() -> str:
 
 
 def preset_episodes() -> str:
-    paper = PAPER_OVERRIDES["eval_episodes"]
-    return f"the preset's: cpu {CPU_OVERRIDES['eval_episodes']}, paper {paper}"
+    each = ", ".join(f"{name} {RL_PRESETS[name]['eval_episodes']}" for name in RL_PRESETS.names())
+    return f"the preset's: {each}"
 
 
 def default_out(reward: str, embodiment: str, seed: int) -> Path:
@@ -119,7 +118,7 @@ def train_rl(
     ] = None,
     preset: Annotated[
         str | None,
-        typer.Option(help=f"{SAC_PRESETS.spoken()} (default: paper with a CUDA GPU, cpu without)."),
+        typer.Option(help=f"{RL_PRESETS.spoken()} (default: paper with a CUDA GPU, cpu without)."),
     ] = None,
     config_file: ConfigFileOption = None,
     sets: SetOption = None,
@@ -189,34 +188,33 @@ def resolve_config(
 ) -> RLConfig:
     """Preset (or the resumed run's config), file, flags, then --set. A config file may
     name the embodiment and the reward (in RLConfig's terms) in place of the flags."""
-    file_layer = read_yaml_layer(config_file) if config_file is not None else {}
-    if resume:
-        base = read_yaml_layer(resume_base(out, preset, RL_RUN) / CONFIG_FILE)
-    else:
-        chosen = embodiment or file_layer.get("embodiment")
-        if chosen is None:
-            fail("--embodiment is required (gripper, shortstick, mediumstick, longstick)")
-        base = rl_preset_layer(preset or default_preset(), chosen)
-    layers = [base, file_layer]
-    flags: dict[str, Any] = {
-        k: v
-        for k, v in {
-            "embodiment": embodiment,
-            "seed": seed,
-            "steps": steps,
-            "eval_every": eval_every,
-            "eval_episodes": eval_episodes,
-            "device": device,
-        }.items()
-        if v is not None
-    }
-    if reward is not None or not (resume or "reward" in file_layer):
+
+    def preset_layer(named: Mapping[str, Any]) -> dict[str, Any]:
+        if named.get("embodiment") is None:
+            fail(f"--embodiment is required ({', '.join(EMBODIMENTS)})")
+        return rl_preset_layer(preset or default_preset(), named["embodiment"])
+
+    def reward_settings(base: Mapping[str, Any], named: Mapping[str, Any]) -> dict[str, Any]:
+        """--reward's settings; none where a resumed run or the file keeps its own."""
+        if reward is None and (resume or "reward" in named):
+            return {}
         from xirl_core.rl.reward_choice import reward_layer
 
-        emb = embodiment or file_layer.get("embodiment") or base.get("embodiment")
-        flags.update(reward_layer(reward or "env", emb, pretrained, env_reward_weight))
-    layers.append(flags)
-    return resolve_layers(RLConfig, *layers, sets=sets)
+        emb = named.get("embodiment") or base.get("embodiment")
+        return reward_layer(reward or "env", emb, pretrained, env_reward_weight)
+
+    flags = {
+        "embodiment": embodiment,
+        "seed": seed,
+        "steps": steps,
+        "eval_every": eval_every,
+        "eval_episodes": eval_episodes,
+        "device": device,
+    }
+    return resolve_command_config(
+        RLConfig, preset=preset_layer, resumed=resume_base(out, preset, RL_RUN) if resume else None,
+        config_file=config_file, flags=flags, sets=sets, implied=reward_settings,
+    )  # fmt: skip
 
 
 def print_summary(run_dir: Path) -> None:

@@ -35,6 +35,21 @@ def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, An
     return out
 
 
+def flag_layer(flags: Mapping[str, Any]) -> dict[str, Any]:
+    """Command-line flags as a layer: a dotted key (``train.max_iters``) nests, and a
+    flag left out (None) is no setting at all, so it changes nothing below it."""
+    out: dict[str, Any] = {}
+    for key, value in flags.items():
+        if value is None:
+            continue
+        *parents, last = key.split(".")
+        node = out
+        for name in parents:
+            node = node.setdefault(name, {})
+        node[last] = value
+    return out
+
+
 def parse_set(item: str) -> tuple[list[str], Any]:
     """``"a.b=value"`` -> (["a", "b"], value parsed as YAML: 3 -> int, [1, 2] -> list)."""
     key, sep, raw = item.partition("=")

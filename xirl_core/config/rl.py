@@ -2,9 +2,9 @@
 
 Two models: ``SACConfig`` (the learner: networks, optimiser, temperature, targets) and
 ``RLConfig`` (what it learns on: embodiment, reward, steps, envs, evaluation, device).
-Defaults are the CPU setting; ``SAC_PRESETS["paper"]`` and ``rl_preset("paper", ...)``
-hold the paper's values (docs/design/rl.md, "Settings"). Differences of the CPU defaults from the
-paper, and why:
+Defaults are the CPU setting; ``RL_PRESETS`` holds each preset as a layer over them,
+as the pretraining presets are (``rl_preset("paper", ...)``: the paper's values;
+docs/design/rl.md, "Settings"). Differences of the CPU defaults from the paper, and why:
 
 | field        | cpu     | paper      | why                                                     |
 |--------------|---------|------------|---------------------------------------------------------|
@@ -29,6 +29,7 @@ from xirl_core.config.fields import (
     VariantName,
     canonical_name,
 )
+from xirl_core.config.layers import deep_merge
 from xirl_core.registry import Registry, spoken_list
 
 Device = Literal["cpu", "cuda", "auto"]
@@ -132,9 +133,21 @@ class SACConfig(XirlConfig):
         return self
 
 
-SAC_PRESETS: Registry[SACConfig] = Registry(
+# The presets, each a layer over the defaults. cpu: the defaults' SAC with the changes
+# measured in first light (docs/design/rl.md, "Settings"): updates are the bottleneck on
+# a CPU (about 100/s), so half an update per transition doubles the env steps per second
+# and still learns; 2000 random steps fill the buffer enough; 20 evaluation episodes keep
+# the curves' noise below the seeds'. paper: the reference's SAC and its 50 evaluation
+# episodes.
+RL_PRESETS: Registry[dict[str, Any]] = Registry(
     "preset",
-    {"cpu": SACConfig(), "paper": SACConfig(hidden_sizes=[1024, 1024], batch_size=1024, lr=1e-4)},
+    {
+        "cpu": {"updates_per_step": 0.5, "seed_steps": 2000, "eval_episodes": 20},
+        "paper": {
+            "sac": {"hidden_sizes": [1024, 1024], "batch_size": 1024, "lr": 1e-4},
+            "eval_episodes": 50,
+        },
+    },
     descriptions={"paper": "the paper's SAC"},
 )
 
@@ -148,7 +161,7 @@ class RLConfig(XirlConfig):
     preset: Literal["paper", "cpu"] | None = Field(
         None,
         description="The preset the settings came from "
-        f"({spoken_list(SAC_PRESETS.names())}), as recorded.",
+        f"({spoken_list(RL_PRESETS.names())}), as recorded.",
     )
     variant: VariantName = Field(
         "TestLayout", description="X-MAGICAL task variant of training and evaluation envs."
@@ -259,27 +272,15 @@ PAPER_STEPS: dict[str, int] = {
 }
 
 
-# The cpu preset's changes to the defaults, measured in first light (docs/first-light.md):
-# updates are the bottleneck on a CPU (about 100/s), so half an update per transition
-# doubles the env steps per second and still learns; 2000 random steps fill the buffer
-# enough; 20 evaluation episodes keep the curves' noise below the seeds'.
-CPU_OVERRIDES: dict[str, Any] = {"updates_per_step": 0.5, "seed_steps": 2000, "eval_episodes": 20}
-# The paper preset's: the reference's 50 evaluation episodes (docs/design/rl.md).
-PAPER_OVERRIDES: dict[str, Any] = {"eval_episodes": 50}
-
-
 def rl_preset_layer(name: str, embodiment: str) -> dict[str, Any]:
     """The settings preset ``name`` gives an RL run of ``embodiment``, as a config layer:
-    ``cpu`` (the cpu SAC and ``CPU_OVERRIDES``) or ``paper`` (the paper's SAC, 50
-    evaluation episodes); both take the paper's steps for the embodiment, the budget the
-    paper's curves are read at."""
+    ``RL_PRESETS[name]`` with the paper's steps for the embodiment (the budget the
+    paper's curves are read at) and the names recorded."""
     # An UnknownNameError is an XirlError too.
-    name = SAC_PRESETS.canonical(name, fold_case=True)
+    name = RL_PRESETS.canonical(name, fold_case=True)
     emb = canonical_name("embodiment", embodiment, list(PAPER_STEPS))
-    layer: dict[str, Any] = {"embodiment": emb, "preset": name, "sac": SAC_PRESETS[name].to_dict()}
-    layer["steps"] = PAPER_STEPS[emb]
-    layer.update(PAPER_OVERRIDES if name == "paper" else CPU_OVERRIDES)
-    return layer
+    own = {"embodiment": emb, "preset": name, "steps": PAPER_STEPS[emb]}
+    return deep_merge(own, RL_PRESETS[name])
 
 
 def rl_preset(name: str, embodiment: str, **overrides: Any) -> RLConfig:
