@@ -33,16 +33,17 @@ the logging cadence may change; ``RESUMABLE_FIELDS``).
 Nothing is written before every input has been read (``checks.py``: the cheap checks,
 then ``_Trainer.prepare``), so a bad input leaves the folder as it was. One process at
 a time trains in a folder: it is claimed under its lock (``xirl_core.folder_lock``),
-held to the end of training.
+held to the end of training. The claim, the steps under stop requests and the caller's
+torch state are the frame it shares with SAC (``xirl_core.training_session``).
 """
 
 from __future__ import annotations
 
-import contextlib
+import functools
 import math
 import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -59,7 +60,6 @@ from xirl_core.devices import resolve_device
 from xirl_core.encoder_runs import build_encoder
 from xirl_core.errors import RunError
 from xirl_core.folder_kinds import PRETRAINING_RUN
-from xirl_core.folder_lock import folder_lock
 from xirl_core.models.precision import FastEncoder, resolve_precision
 from xirl_core.pretrain import checkpoints as ckpt
 from xirl_core.pretrain.batches import BatchSource
@@ -84,7 +84,7 @@ from xirl_core.run_folder import (
     truncate_metrics,
     write_metadata,
 )
-from xirl_core.stop_requests import StopRequest, stop_requests
+from xirl_core.training_session import caller_torch_state, claimed_folder, run_steps
 
 TENSORBOARD_DIR = "tensorboard"  # {run}/tensorboard/: event files, when tensorboard is installed
 
@@ -115,15 +115,12 @@ def pretrain(
     if on_start is not None:
         on_start()
     threads = config.train.num_threads or len(os.sched_getaffinity(0))
-    previous_threads = torch.get_num_threads()
-    torch.set_num_threads(threads)
-    try:
+    with caller_torch_state(threads):
         trainer = _Trainer(config, run, on_log, on_note)
         trainer.prepare()
-        with _claimed_folder(run, config, trainer.checkpoint, trainer.corrupt):
+        claim = functools.partial(_claim_folder, run, config, trainer.checkpoint, trainer.corrupt)
+        with claimed_folder(run, "pretrain", claim):
             trainer.run()
-    finally:
-        torch.set_num_threads(previous_threads)
     return run
 
 
@@ -136,27 +133,23 @@ def write_untrained_run(config: PretrainConfig, out_dir: Path) -> Path:
     return pretrain(PretrainConfig.model_validate(untrained.to_dict()), out_dir)
 
 
-@contextlib.contextmanager
-def _claimed_folder(
+def _claim_folder(
     run: Path, config: PretrainConfig, read: Path | None, corrupt: list[tuple[Path, str]]
-) -> Iterator[None]:
-    """Lock the folder (making it), write (or update) config.yaml, drop the ``corrupt``
+) -> None:
+    """Under the folder's lock: write (or update) config.yaml and drop the ``corrupt``
     checkpoints the resume fell back past (else the newest name would still be a file
-    that does not load), and hold the lock for the block. ``check_folder`` ran before
-    the inputs were read, the newest checkpoint ``read`` among them; another process
-    may have trained in the folder since, so both are checked again under the lock,
-    before anything is written."""
-    with folder_lock(run, "pretrain"):
-        check_folder(run, config)
-        if encoder_runs.latest_checkpoint(run) != read:
-            raise RunError(
-                f"another process trained in {run} while this one read its inputs; "
-                "run the command again to resume from its new checkpoint"
-            )
-        config.save_yaml(run / CONFIG_FILE)
-        for path, _reason in corrupt:
-            path.unlink(missing_ok=True)
-        yield
+    that does not load). ``check_folder`` ran before the inputs were read, the newest
+    checkpoint ``read`` among them; another process may have trained in the folder
+    since, so both are checked again here, before anything is written."""
+    check_folder(run, config)
+    if encoder_runs.latest_checkpoint(run) != read:
+        raise RunError(
+            f"another process trained in {run} while this one read its inputs; "
+            "run the command again to resume from its new checkpoint"
+        )
+    config.save_yaml(run / CONFIG_FILE)
+    for path, _reason in corrupt:
+        path.unlink(missing_ok=True)
 
 
 class _Trainer:
@@ -271,9 +264,9 @@ class _Trainer:
         self._write_metadata("running")
         if self.iteration == 0 and self.validator.active:
             self._log_evaluation()
-        if self.source is not None and not self.stopping.stopped:
-            with stop_requests() as stop:
-                self._loop(self.source, stop)
+        if self.source is not None:
+            self._train_mode()
+            run_steps(self)
         if self.iteration > self.start or not self.resumed:  # else its bytes stay as they are
             self._save()
         if self.stopping.stopped:
@@ -288,45 +281,47 @@ class _Trainer:
         if self.board is not None:
             self.board.close()
 
-    def _loop(self, source: BatchSource, stop: StopRequest) -> None:
-        train = self.config.train
-        window = self.window
+    # -- the steps ``run_steps`` drives ------------------------------------------------
+    def done(self) -> bool:
+        return self.iteration >= self.config.train.max_iters or self.stopping.stopped
+
+    def step(self) -> None:
+        """One iteration: a batch, a loss, an Adam step; its record and evaluation when
+        due (logging, evaluation and saving are not timed)."""
+        assert self.source is not None and self.validator is not None
+        train, window = self.config.train, self.window
         tick = time.perf_counter()
-        self._train_mode()
-        while self.iteration < train.max_iters and not self.stopping.stopped:
-            batch = source.next(self.device)
-            fetched = time.perf_counter()
-            window.data_s += fetched - tick
-            loss = self.algo.compute_loss(self.forward, batch)["loss"]
-            if not math.isfinite(loss.item()):
-                raise RunError(
-                    f"loss became {loss.item()} at iteration {self.iteration + 1} of "
-                    f"{self.run_dir}; lower optim.lr (the last checkpoint is kept)"
-                )
-            self.optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            self.optimizer.step()
-            self.iteration += 1
-            window.losses.append(loss.item())
-            window.frames.append(batch.frame_idxs.shape[1])
-            now = time.perf_counter()
-            self.elapsed += now - tick
-            window.seconds += now - tick
-            tick = now
-            last = self.iteration == train.max_iters
-            if self.iteration % train.log_every == 0 or last:
-                time_s = round(self.elapsed, 3)
-                self._log({"iter": self.iteration, **window.record(), "time_s": time_s})
-                self.window = window = LogWindow()
-            if self.validator.active and (self.iteration % train.eval_every == 0 or last):
-                self._log_evaluation()
-                self._train_mode()
-            ends = last or self.stopping.stopped  # then ``run`` saves, after the loop
-            if not ends and (self.iteration % train.checkpoint_every == 0 or stop.requested):
-                self._save()
-            if not ends and stop.requested:
-                stop.stop()
-            tick = time.perf_counter()  # logging, evaluation and saving are not timed
+        batch = self.source.next(self.device)
+        window.data_s += time.perf_counter() - tick
+        loss = self.algo.compute_loss(self.forward, batch)["loss"]
+        if not math.isfinite(loss.item()):
+            raise RunError(
+                f"loss became {loss.item()} at iteration {self.iteration + 1} of "
+                f"{self.run_dir}; lower optim.lr (the last checkpoint is kept)"
+            )
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        self.iteration += 1
+        window.losses.append(loss.item())
+        window.frames.append(batch.frame_idxs.shape[1])
+        took = time.perf_counter() - tick
+        self.elapsed += took
+        window.seconds += took
+        last = self.iteration == train.max_iters
+        if self.iteration % train.log_every == 0 or last:
+            time_s = round(self.elapsed, 3)
+            self._log({"iter": self.iteration, **window.record(), "time_s": time_s})
+            self.window = LogWindow()
+        if self.validator.active and (self.iteration % train.eval_every == 0 or last):
+            self._log_evaluation()
+            self._train_mode()
+
+    def save_due(self) -> bool:
+        return self.iteration % self.config.train.checkpoint_every == 0
+
+    def save(self) -> None:
+        self._save()
 
     def _train_mode(self) -> None:
         self.encoder.train()

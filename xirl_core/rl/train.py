@@ -26,12 +26,15 @@ faithful continuation, not a bit-identical replay. A SIGINT or SIGTERM stops the
 after the step it came in, with a checkpoint there (``xirl_core.stop_requests``), so an
 interruption loses nothing. One process at a time trains in a
 folder: ``train_sac`` holds its lock (``xirl_core.folder_lock``) from writing
-config.yaml to the end, and a second one is refused before it writes anything.
+config.yaml to the end, and a second one is refused before it writes anything. The
+claim, the steps under stop requests and the caller's torch state are the frame it
+shares with pretraining (``xirl_core.training_session``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from collections import defaultdict
 from collections.abc import Callable
@@ -46,7 +49,7 @@ from xirl_core.config.rl import RESUMABLE_FIELDS, RLConfig, SACConfig
 from xirl_core.devices import resolve_device
 from xirl_core.errors import RunError, XirlError
 from xirl_core.folder_kinds import RL_RUN
-from xirl_core.folder_lock import folder_lock, has_entries
+from xirl_core.folder_lock import has_entries
 from xirl_core.models.precision import resolve_precision
 from xirl_core.rl.buffer import ReplayBuffer
 from xirl_core.rl.checkpoint import PREVIOUS, load_checkpoint, save_checkpoint
@@ -64,7 +67,7 @@ from xirl_core.run_folder import (
     truncate_metrics,
     write_metadata,
 )
-from xirl_core.stop_requests import StopRequest, stop_requests
+from xirl_core.training_session import caller_torch_state, claimed_folder, run_steps
 
 # Evaluation episodes run side by side on at most this many envs (one forward pass
 # per step); 64 holds the paper's 50 in one round.
@@ -185,6 +188,9 @@ class _Run:
         self._wall_before = 0.0
         self._saved_at = -1
         self._train_logged_at = -1
+        self._collector: Collector | None = None  # made by ``train``, used by ``step``
+        self._interval = _Interval()  # the train/ metrics since the last record
+        self._before_step = 0  # env_steps before the last step
 
     def _env(self, reward: RewardSource | None):
         c = self.config
@@ -296,57 +302,62 @@ class _Run:
     def train(self) -> None:
         """Run from the current counters to ``config.steps``, then evaluate and save."""
         c, p, n = self.config, self.progress, self.config.num_envs
-        collector = Collector(self.train_envs, self.reward)
-        collector.reset([derive_seed(c.seed, "train_env", i, p.env_steps) for i in range(n)])
-        interval = _Interval()
-        with stop_requests() as stop:
-            self._steps(collector, interval, stop)
+        self._collector = Collector(self.train_envs, self.reward)
+        self._collector.reset([derive_seed(c.seed, "train_env", i, p.env_steps) for i in range(n)])
+        self._interval = _Interval()
+        run_steps(self)
         if self._train_logged_at != p.env_steps:  # the final records
-            self.log_train(interval)
+            self.log_train(self._interval)
         if p.last_eval != p.env_steps:
             self.evaluate()
-        if self._saved_at != p.env_steps:
-            self.checkpoint()
+        self.save()
 
-    def _steps(self, collector: Collector, interval: _Interval, stop: StopRequest) -> None:
-        """Step to ``config.steps``; a SIGINT or SIGTERM stops it after the step it
-        came in, with a checkpoint there (``xirl_core.stop_requests``)."""
+    # -- the steps ``run_steps`` drives ------------------------------------------------
+    def done(self) -> bool:
+        return self.progress.env_steps >= self.config.steps
+
+    def step(self) -> None:
+        """Step every env once, store the transitions (up to ``config.steps``), make the
+        updates they are owed, and log and evaluate when a cadence is crossed."""
         c, p, n = self.config, self.progress, self.config.num_envs
-        while p.env_steps < c.steps:
-            if p.env_steps < c.seed_steps:
-                actions = self.rng.uniform(-1.0, 1.0, (n, self.action_dim)).astype(np.float32)
-            else:
-                actions = self.agent.act(collector.obs)
-            trans, ended = collector.step(actions)
-            kept = min(n, c.steps - p.env_steps)
-            ended = [e for e in ended if e.env_index < kept]
-            self.buffer.add(
-                trans.obs[:kept],
-                trans.actions[:kept],
-                trans.rewards[:kept],
-                trans.next_obs[:kept],
-                trans.terminated[:kept],
-            )
-            before = p.env_steps
-            p.env_steps += kept
-            p.episodes += len(ended)
-            interval.episodes += ended
-            if p.env_steps > c.seed_steps:
-                p.update_credit += kept * c.updates_per_step
-                todo = int(p.update_credit)
-                p.update_credit -= todo
-                for _ in range(todo):
-                    interval.add(self.agent.update(self.buffer.sample(c.sac.batch_size, self.rng)))
-            if _crossed(before, p.env_steps, c.log_every):
-                self.log_train(interval)
-            if _crossed(before, p.env_steps, c.eval_every):
-                self.evaluate()
-            if _crossed(before, p.env_steps, c.checkpoint_every):
-                self.checkpoint()
-            if stop.requested and p.env_steps < c.steps:  # else ``train`` ends the run
-                if self._saved_at != p.env_steps:
-                    self.checkpoint()
-                stop.stop()
+        collector, interval = self._collector, self._interval
+        assert collector is not None, "train() makes the collector"
+        if p.env_steps < c.seed_steps:
+            actions = self.rng.uniform(-1.0, 1.0, (n, self.action_dim)).astype(np.float32)
+        else:
+            actions = self.agent.act(collector.obs)
+        trans, ended = collector.step(actions)
+        kept = min(n, c.steps - p.env_steps)
+        ended = [e for e in ended if e.env_index < kept]
+        self.buffer.add(
+            trans.obs[:kept],
+            trans.actions[:kept],
+            trans.rewards[:kept],
+            trans.next_obs[:kept],
+            trans.terminated[:kept],
+        )
+        before = self._before_step = p.env_steps
+        p.env_steps += kept
+        p.episodes += len(ended)
+        interval.episodes += ended
+        if p.env_steps > c.seed_steps:
+            p.update_credit += kept * c.updates_per_step
+            todo = int(p.update_credit)
+            p.update_credit -= todo
+            for _ in range(todo):
+                interval.add(self.agent.update(self.buffer.sample(c.sac.batch_size, self.rng)))
+        if _crossed(before, p.env_steps, c.log_every):
+            self.log_train(interval)
+        if _crossed(before, p.env_steps, c.eval_every):
+            self.evaluate()
+
+    def save_due(self) -> bool:
+        return _crossed(self._before_step, self.progress.env_steps, self.config.checkpoint_every)
+
+    def save(self) -> None:
+        """A checkpoint at this step, unless one was saved here already."""
+        if self._saved_at != self.progress.env_steps:
+            self.checkpoint()
 
 
 def train_sac(
@@ -375,15 +386,12 @@ def train_sac(
     # The run seeds torch's global generator (the policy samples from it) and may set the
     # thread count: both are the caller's again afterwards.
     rng_devices = [device.index or 0] if device.type == "cuda" else []
-    threads = torch.get_num_threads()
-    with folder_lock(out_dir, "train-rl"), torch.random.fork_rng(devices=rng_devices):
-        _claim_folder(out_dir, config)
-        try:
-            if config.torch_threads:
-                torch.set_num_threads(config.torch_threads)
-            _train(config, out_dir, reward, on_log, on_start, on_note)
-        finally:
-            torch.set_num_threads(threads)
+    claim = functools.partial(_claim_folder, out_dir, config)
+    with (
+        caller_torch_state(config.torch_threads, rng_devices),
+        claimed_folder(out_dir, "train-rl", claim),
+    ):
+        _train(config, out_dir, reward, on_log, on_start, on_note)
     return out_dir
 
 
@@ -403,8 +411,8 @@ def _check_folder(out_dir: Path, config: RLConfig) -> None:
 
 
 def _claim_folder(out_dir: Path, config: RLConfig) -> None:
-    """``_check_folder``, then create the folder and write config.yaml (under the folder's
-    lock: another process may have claimed the folder since an earlier check)."""
+    """Under the folder's lock (which made it): ``_check_folder`` again, since another
+    process may have claimed the folder since the first check, then write config.yaml."""
     _check_folder(out_dir, config)
     out_dir.mkdir(parents=True, exist_ok=True)
     config.save_yaml(out_dir / CONFIG_FILE)
