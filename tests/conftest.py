@@ -192,3 +192,10 @@ def xmagical_goal_run(tmp_path_factory) -> Path:
     run = pretrain(PretrainConfig.model_validate(config), folder / "run")
     assert CliRunner().invoke(app, ["embed-goal", str(run)]).exit_code == 0
     return run
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The slow tests first: under ``pytest -n`` (scripts/test.sh) the longest ones then
+    start at once, each on a worker of its own, and the quick ones fill the other
+    workers around them, instead of one long test starting last and running alone."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
