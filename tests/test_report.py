@@ -39,7 +39,7 @@ def write_metrics(folder: Path, successes: list[float]) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     lines = [{"step": 1000, "wall_time": 1.0, "train/critic_loss": 0.3}]
     for i, value in enumerate(successes):
-        lines.append({"step": 5000 * (i + 1), "eval/success": value, "eval/return": value})
+        lines.append({"step": 5000 * (i + 1), "eval/success": value, "eval/return": 100 * value})
     (folder / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
 
 
@@ -94,6 +94,8 @@ def test_report_tables_and_figures(sweep_dir, tmp_path):
     assert tcc["seeds"] == "3" and tcc["final_step"] == "15000"
     assert float(tcc["final_success_mean"]) == pytest.approx(0.9, abs=1e-4)
     assert float(tcc["final_success_std"]) == pytest.approx(0.0816, abs=1e-4)
+    assert float(tcc["final_return_mean"]) == pytest.approx(90.0)  # at the same step
+    assert float(tcc["final_return_std"]) == pytest.approx(8.165, abs=1e-3)
     assert tcc["steps_to_50"] == "10000" and tcc["steps_to_80"] == "15000"
     assert float(tcc["kendall_tau"]) == 0.75  # the eval-alignment cell's cross tau
     env = rows[("longstick", "env")]
@@ -108,11 +110,11 @@ def test_report_tables_and_figures(sweep_dir, tmp_path):
     slow = rows[("gripper", "env")]
     assert slow["final_step"] == "10000"
     assert float(slow["final_success_mean"]) == pytest.approx(0.4)
+    assert float(slow["final_return_mean"]) == pytest.approx(40.0)  # 10k, not a seed's 15k
     assert slow["steps_to_50"] == "not reached"
     markdown = (out / "results.md").read_text()
-    assert "| gripper | tcc | 2 of 3 | 0.700 ± 0.200 | 10,000 | 5,000 | not reached | 0.600 |" in (
-        markdown
-    )
+    row = "| gripper | tcc | 2 of 3 | 0.700 ± 0.200 | 70.0 ± 20.0 | 10,000 | 5,000 | not reached |"
+    assert row + " 0.600 |" in markdown
     assert "![learning curves](curves.png)" in markdown
 
 

@@ -10,14 +10,15 @@ From the sweep's plan (``sweep.json``) and its RL runs' ``metrics.jsonl``
   band summarises: in Markdown one row per run at (at most) ten of its panel's
   evaluation steps, the last included; in CSV every evaluation, one line each;
 - ``results.md`` / ``results.csv``: per embodiment and algorithm, the seeds with
-  results, the final success (mean and std over seeds at that last common
-  evaluation), the first step at which the mean success reaches 50% and 80% ("not
-  reached" otherwise), and the encoder's Kendall's tau: in the cross setting the
-  held-out body's videos against the other bodies' (``kendall_tau`` of ``cross`` in
-  the eval-alignment cell's JSON, else the finished pretraining's last
-  ``valid/tau_cross/{emb}``), in the same setting among the body's own videos
-  (``within``, else ``valid/tau/{emb}``). A pretraining still running has no tau in
-  the table: its last validation is not the encoder the RL runs will use.
+  results, the final success and eval return (mean and std over seeds at that last
+  common evaluation; the return is the env's own reward summed over an episode, the
+  figure published curves of this benchmark are read in), the first step at which the
+  mean success reaches 50% and 80% ("not reached" otherwise), and the encoder's
+  Kendall's tau: in the cross setting the held-out body's videos against the other
+  bodies' (``kendall_tau`` of ``cross`` in the eval-alignment cell's JSON, else the
+  finished pretraining's last ``valid/tau_cross/{emb}``), in the same setting among the
+  body's own videos (``within``, else ``valid/tau/{emb}``). A pretraining still running
+  has no tau in the table: its last validation is not the encoder the RL runs will use.
 
 - ``encoders.md`` / ``encoders.csv``: every evaluated encoder (an eval-alignment cell):
   its Kendall's tau on the body it was not trained on (cross setting) and, when the
@@ -40,6 +41,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from xirl_core.errors import RunError, XirlError
 from xirl_core.io import atomic_write_bytes
@@ -68,6 +71,7 @@ class Row:
     final_step: int | None
     final_mean: float | None
     final_std: float | None
+    final_return: tuple[float, float] | None  # mean, std
     steps_to: dict[float, int | None]
     kendall_tau: float | None
 
@@ -95,13 +99,15 @@ def sweep_results(sweep_dir: Path) -> tuple[Plan, list[Row], dict[str, list[Any]
     rows: list[Row] = []
     panels: dict[str, list[Any]] = {}
     for (emb, label), (algo, cells) in groups.items():
-        points = [p for p in (_eval_points(plan, c) for c in cells) if p]
+        evaluated = [(c, p) for c in cells if (p := _eval_points(plan, c))]
+        points = [p for _, p in evaluated]
         curve = seed_curve(label, points) if points else None
-        final_mean = final_std = final_step = None
+        final_mean = final_std = final_step = final_return = None
         steps_to: dict[float, int | None] = dict.fromkeys(THRESHOLDS)
         if curve is not None and len(curve.steps):
             last = curve.success[:, -1]
             final_step, final_mean, final_std = int(curve.steps[-1]), last.mean(), last.std()
+            final_return = _returns_at(plan, [c for c, _ in evaluated], final_step)
             steps_to = {t: first_step_reaching(curve, t) for t in THRESHOLDS}
             title = f"held-out {emb}" if setting == "cross" else emb
             panels.setdefault(title, []).append(curve)
@@ -110,7 +116,7 @@ def sweep_results(sweep_dir: Path) -> tuple[Plan, list[Row], dict[str, list[Any]
                 emb, label, algo, len(points), len(cells), final_step,
                 None if final_mean is None else float(final_mean),
                 None if final_std is None else float(final_std),
-                steps_to, _tau(plan, cells, emb, setting),
+                final_return, steps_to, _tau(plan, cells, emb, setting),
             )
         )  # fmt: skip
     return plan, rows, panels
@@ -288,18 +294,19 @@ def markdown_table(rows: Sequence[Row], name: str, setting: str) -> str:
         f"steps to a level: first evaluation where the mean success reaches it. Kendall's "
         f"tau of the encoder: {tau}.",
         "",
-        "| embodiment | algorithm | seeds | final success | at step | "
+        "| embodiment | algorithm | seeds | final success | final return | at step | "
         + " | ".join(f"steps to {t:.0%}" for t in THRESHOLDS)
         + " | Kendall's tau |",
-        "|---|---|---|---|---|" + "---|" * len(THRESHOLDS) + "---|",
+        "|---|---|---|---|---|---|" + "---|" * len(THRESHOLDS) + "---|",
     ]
     for r in rows:
         seeds = f"{r.seeds}" if r.seeds == r.planned else f"{r.seeds} of {r.planned}"
         final = "-" if r.final_mean is None else f"{r.final_mean:.3f} ± {r.final_std:.3f}"
+        ret = "-" if r.final_return is None else "{:.1f} ± {:.1f}".format(*r.final_return)
         step = "-" if r.final_step is None else f"{r.final_step:,}"
         reach = [_reach_text(r, t, md=True) for t in THRESHOLDS]
         tau_text = "-" if r.kendall_tau is None else f"{r.kendall_tau:.3f}"
-        cells = [r.embodiment, r.label, seeds, final, step, *reach, tau_text]
+        cells = [r.embodiment, r.label, seeds, final, ret, step, *reach, tau_text]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", f"![learning curves]({FIGURES[0]})", ""]
     return "\n".join(lines)
@@ -310,13 +317,14 @@ def csv_table(rows: Sequence[Row]) -> str:
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(
         ["embodiment", "algorithm", "label", "seeds", "seeds_planned", "final_step",
-         "final_success_mean", "final_success_std",
+         "final_success_mean", "final_success_std", "final_return_mean", "final_return_std",
          *(f"steps_to_{round(t * 100)}" for t in THRESHOLDS), "kendall_tau"]
     )  # fmt: skip
     for r in rows:
         writer.writerow(
             [r.embodiment, r.algorithm, r.label, r.seeds, r.planned, _num(r.final_step),
              _num(r.final_mean), _num(r.final_std),
+             *(_num(v) for v in (r.final_return or (None, None))),
              *(_reach_text(r, t, md=False) for t in THRESHOLDS), _num(r.kendall_tau)]
         )  # fmt: skip
     return buf.getvalue()
@@ -383,6 +391,19 @@ def _eval_points(plan: Plan, cell: Cell) -> list[tuple[int, float]]:
         return eval_points(plan.abs(cell.path))
     except RunError:
         return []
+
+
+def _returns_at(plan: Plan, cells: list[Cell], step: int) -> tuple[float, float] | None:
+    """Mean and std over the cells of ``eval/return`` at ``step``; None when a cell did
+    not log one there (runs older than the return's logging)."""
+    values = []
+    for cell in cells:
+        found = [float(r["eval/return"]) for r in read_metrics(plan.abs(cell.path))
+                 if r.get("step") == step and "eval/return" in r]  # fmt: skip
+        if not found:
+            return None
+        values.append(found[-1])
+    return float(np.mean(values)), float(np.std(values))
 
 
 def _tau(plan: Plan, cells: list[Cell], emb: str, setting: str) -> float | None:
