@@ -135,6 +135,18 @@ def test_a_legend_of_long_names_wraps_into_the_figure():
         plt.close(fig)
 
 
+def test_a_long_title_over_one_panel_wraps_into_the_figure():
+    title = "Cross-embodiment RL: eval success on each body held out from pretraining (sweep x)"
+    fig = curves_figure({"held-out mediumstick": [curve("a", 2)]}, title=title)
+    try:
+        fig.canvas.draw()
+        box = fig._suptitle.get_window_extent()
+        assert box.x0 >= 0 and box.x1 <= fig.bbox.width
+        assert fig.get_suptitle().replace("\n", " ") == title  # wrapped, not cut
+    finally:
+        plt.close(fig)
+
+
 def test_report_and_visualize_curves_use_one_y_label():
     single = curves_figure({"": [curve("a", 2)]})
     panels = curves_figure({"x": [curve("a", 2)], "y": [curve("a", 2)]})

@@ -13,6 +13,7 @@ legend below the panels, colour-blind-safe colours with a dash pattern each
 from __future__ import annotations
 
 import re
+import textwrap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,6 +38,8 @@ from xirl_core.viz.style import (  # noqa: E402
 )
 
 SEED_SUFFIX = re.compile(r"-s\d+$")
+# Characters of the figure title per inch of figure width at matplotlib's default size.
+TITLE_CHARS_PER_INCH = 8.5
 
 
 @dataclass(frozen=True)
@@ -130,8 +133,10 @@ def curves_figure(
     handles = {h.get_label(): h for ax in axes[0] for h in ax.get_legend_handles_labels()[0]}
     note, names = _seed_note(panels, labels)
     _shared_legend(fig, [handles[label] for label in labels], names, note)
-    if title:
-        fig.suptitle(title)
+    if title:  # wrapped to the figure's width: one panel is narrower than a title line
+        fig.suptitle(
+            textwrap.fill(title, width=max(30, round(TITLE_CHARS_PER_INCH * n * panel_size[0])))
+        )
     return fig
 
 
