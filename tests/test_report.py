@@ -182,7 +182,7 @@ def test_report_figure_has_a_readable_title_and_one_legend(sweep_dir, tmp_path, 
     monkeypatch.setattr(lc, "curves_figure", keep)
     write_report(sweep_dir, tmp_path / "r")
     (fig,) = drawn
-    assert fig.get_suptitle() == (
+    assert fig.get_suptitle().replace("\n", " ") == (
         "Cross-embodiment RL: eval success on each body held out from pretraining "
         "(sweep hand-made, cpu preset)"
     )

@@ -39,7 +39,7 @@ from xirl_core.viz.style import (  # noqa: E402
 
 SEED_SUFFIX = re.compile(r"-s\d+$")
 # Characters of the figure title per inch of figure width at matplotlib's default size.
-TITLE_CHARS_PER_INCH = 8.5
+TITLE_CHARS_PER_INCH = 10.5
 
 
 @dataclass(frozen=True)
