@@ -13,6 +13,7 @@ from test_rl_fakes import PositionRedReward
 
 from xirl_core.config.rl import RLConfig
 from xirl_core.errors import XirlError
+from xirl_core.models.precision import resolve_precision
 from xirl_core.rl import REWARDS, train_sac
 from xirl_core.rl.checkpoint import load_checkpoint
 from xirl_core.run_folder import read_metrics
@@ -35,6 +36,7 @@ def test_smoke_every_reward_kind_writes_the_run_folder(tmp_path, kind):
     assert RLConfig.load_yaml(out / "config.yaml") == tiny_rl_config(reward=kind)
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["finished"] is True and meta["env_steps"] == 300 and meta["obs_dim"] == 48
+    assert meta["precision"] == resolve_precision("auto", torch.device("cpu"))  # resolved
     records = read_metrics(out)
     assert records == logged
     train = [r for r in records if "train/updates" in r]

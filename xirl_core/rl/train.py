@@ -252,6 +252,7 @@ class _Run:
                 "reward": self.config.reward,
                 "reward_render_size": self.reward.render_size,
                 "device": str(self.device),
+                "precision": self.agent.precision,  # what `auto` resolved to on this machine
                 "obs_dim": self.obs_dim,
                 "action_dim": self.action_dim,
                 "finished": finished,
