@@ -383,12 +383,12 @@ def _groups(plan: Plan, axes: dict[str, Any]) -> dict[tuple[str, str], tuple[str
     )
 
 
-def _eval_points(plan: Plan, cell: Cell) -> list[tuple[int, float]]:
-    """The RL cell's (step, eval/success) so far; none for a cell not evaluated yet."""
+def _eval_points(plan: Plan, cell: Cell, key: str = "eval/success") -> list[tuple[int, float]]:
+    """The RL cell's (step, ``key``) so far; none for a cell not evaluated yet."""
     from xirl_core.viz.learning_curves import eval_points
 
     try:
-        return eval_points(plan.abs(cell.path))
+        return eval_points(plan.abs(cell.path), key)
     except RunError:
         return []
 
@@ -396,13 +396,9 @@ def _eval_points(plan: Plan, cell: Cell) -> list[tuple[int, float]]:
 def _returns_at(plan: Plan, cells: list[Cell], step: int) -> tuple[float, float] | None:
     """Mean and std over the cells of ``eval/return`` at ``step``; None when a cell did
     not log one there (runs older than the return's logging)."""
-    values = []
-    for cell in cells:
-        found = [float(r["eval/return"]) for r in read_metrics(plan.abs(cell.path))
-                 if r.get("step") == step and "eval/return" in r]  # fmt: skip
-        if not found:
-            return None
-        values.append(found[-1])
+    values = [dict(_eval_points(plan, cell, "eval/return")).get(step) for cell in cells]
+    if any(v is None for v in values):
+        return None
     return float(np.mean(values)), float(np.std(values))
 
 

@@ -51,14 +51,13 @@ class Curve:
     success: np.ndarray  # (S, E)
 
 
-def eval_points(run: Path) -> list[tuple[int, float]]:
-    """(step, eval/success) of a run's evaluations so far; RunError if it has none."""
+def eval_points(run: Path, key: str = "eval/success") -> list[tuple[int, float]]:
+    """(step, ``key``) of a run's evaluations so far; RunError if it has none."""
     if not (Path(run) / METRICS_FILE).is_file():
         raise RunError(f"not an RL run (no {METRICS_FILE}): {run}")
-    points = [(int(r["step"]), float(r["eval/success"])) for r in read_metrics(run)
-              if "eval/success" in r]  # fmt: skip
+    points = [(int(r["step"]), float(r[key])) for r in read_metrics(run) if key in r]
     if not points:
-        raise RunError(f"{run} has no evaluation yet (no eval/success in its {METRICS_FILE})")
+        raise RunError(f"{run} has no evaluation yet (no {key} in its {METRICS_FILE})")
     return points
 
 
