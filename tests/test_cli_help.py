@@ -13,7 +13,7 @@ from xirl_cli import reference
 from xirl_cli.commands.pretrain import preset_iterations
 from xirl_cli.commands.train_rl import preset_episodes, preset_steps
 from xirl_cli.main import app
-from xirl_cli.options import DEFAULT_MARK, DEVICE_HELP
+from xirl_cli.options import DEFAULT_MARK, DEVICE_HELP, reflowed
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
 from xirl_core.config.rl import PAPER_STEPS, RLConfig, rl_preset_layer
 
@@ -113,3 +113,22 @@ def test_name_lists_in_help_come_from_the_registries():
     for text, names in lists:
         for name in names:
             assert name in text, (name, text)
+
+
+def test_reflowed_joins_a_paragraphs_lines_and_keeps_marked_ones():
+    text = "First line\nwraps.\n\nSecond para\nwraps too.\n\n\b\nkeep\nthese\n\fhidden\nlines"
+    assert reflowed(text) == (
+        "First line wraps.\n\nSecond para wraps too.\n\n\b\nkeep\nthese\n\fhidden\nlines"
+    )
+
+
+@pytest.mark.parametrize("path", PATHS, ids=" ".join)
+def test_help_paragraphs_wrap_at_the_terminal_not_at_the_source(path):
+    """At 80 columns, typer kept a docstring's source line breaks after its first
+    paragraph, so lines ended after a word ("... makes the" / "missing ones ...")."""
+    shown = CliRunner().invoke(app, [*path, "--help"], terminal_width=80)
+    assert shown.exit_code == 0, shown.output
+    prose = shown.output.split("╭")[0].splitlines()[3:]  # after the usage line
+    for line, following in zip(prose, prose[1:], strict=False):
+        if line.strip() and following.strip():
+            assert len(line.rstrip()) > 60, (path, line, following)

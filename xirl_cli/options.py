@@ -3,14 +3,17 @@
 Options of a config field are declared ``Annotated[T | None, field_option(...)] = None``
 and only the flags a user gave reach the config, so the defaults live in one place:
 the model. Every command and group is built with ``XirlCommand`` / ``XirlGroup``, which
-restyle what typer would otherwise show in two ways: a default is stated once, as
+restyle what typer would otherwise show in three ways: a default is stated once, as
 ``(default: X)`` at the end of the help (typer would add its own ``[default: X]``, and
-a field's help already says it), and an on/off flag shows no ``<bool>`` value it does
-not take.
+a field's help already says it), an on/off flag shows no ``<bool>`` value it does
+not take, and a docstring's paragraphs reflow to the terminal (typer keeps the source's
+line breaks after the first paragraph, so an 80-column help ended lines after one word).
 """
 
 from __future__ import annotations
 
+import inspect
+import re
 from enum import Enum
 from pathlib import Path, PurePath
 from typing import Annotated, Any
@@ -78,14 +81,30 @@ def with_default(help_text: str, shown: str) -> str:
     return f"{text.removesuffix('.')} {DEFAULT_MARK}{shown}){stop}".lstrip()
 
 
+def reflowed(help_text: str) -> str:
+    """``help_text`` with each paragraph's single line breaks made spaces, so the
+    terminal wraps it; a paragraph marked ``\\b`` (click's "keep my lines") and what
+    follows a ``\\f`` (text not for the help) are left as written."""
+    shown, cut, hidden = help_text.partition("\f")
+    paragraphs = [
+        p if p.lstrip("\n").startswith("\b") else " ".join(p.split("\n"))
+        for p in re.split(r"\n\s*\n", shown.strip())
+    ]
+    ending = shown[len(shown.rstrip()) :] if cut else ""
+    return "\n\n".join(paragraphs) + ending + cut + hidden
+
+
 class _Restyled:
     """``restyle`` every option of a typer command or group, ``--help`` included (click
-    makes that one on demand)."""
+    makes that one on demand), and reflow its help."""
 
     params: list[Any]
+    help: str | None
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
+        if self.help:
+            self.help = reflowed(inspect.cleandoc(self.help))
         for param in self.params:
             restyle(param)
 
