@@ -51,8 +51,8 @@ def test_every_body_gets_finished_and_unfinished_scenes(embodiment):
         if not scene["name"].endswith("(mirrored)"):
             assert f"{scene['name']} (mirrored)" in names
     total = 2 * (len(FINISHED) + len(UNFINISHED))
-    # Only the longstick (1.6 wide) cannot park in the goal zone.
-    assert len(scenes) == (total if embodiment != "longstick" else total - 8), names
+    # Only the longstick (1.6 wide) cannot park in the goal zone beside a block.
+    assert len(scenes) == (total if embodiment != "longstick" else total - 10), names
 
 
 def test_a_reward_for_blocks_in_the_goal_has_a_positive_margin():

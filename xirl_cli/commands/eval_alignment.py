@@ -38,7 +38,7 @@ def eval_alignment(
         bool,
         typer.Option(
             "--scenes",
-            help="Also score hand-placed scenes (2 of 3 blocks in, all 3 in) and print "
+            help="Also score hand-placed scenes (0-2 of 3 blocks in, all 3 in) and print "
             "each body's finish margin: worst finished minus best unfinished reward "
             "(positive: the reward's optimum is the task). Needs `xirl embed-goal`.",
         ),

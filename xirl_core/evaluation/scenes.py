@@ -4,11 +4,12 @@ A reward can follow task progress on demos and still pay as much for a wrong end
 state as for the right one (the robot parked in the goal zone beside two blocks, say).
 RL finds such an optimum. This check places the blocks and the robot by hand in every
 way to have two of three blocks in (the robot below them, parked in the goal zone,
-fetching the third, ...) and every way to have all three in (the robot in the goal
-zone, below them, aside), renders each scene as the demos were rendered, and scores
-it with the reward. Its figure is the **finish margin**: the reward of the worst
-finished scene minus that of the best unfinished one. Positive means the reward's
-optimum is the task (docs/design/reward.md, "Scenes").
+fetching the third, ...), the robot parked in the goal zone with fewer blocks in (where
+a TCC-rewarded policy was seen to settle), and every way to have all three in (the
+robot in the goal zone, below them, aside), renders each scene as the demos were
+rendered, and scores it with the reward. Its figure is the **finish margin**: the
+reward of the worst finished scene minus that of the best unfinished one. Positive
+means the reward's optimum is the task (docs/design/reward.md, "Scenes").
 
 Every scene comes in its mirror image too (x -> -x), so a reward biased to one side
 cannot hide. A scene whose robot cannot be placed without touching a block or a wall
@@ -75,7 +76,9 @@ def _parked(x: float) -> tuple[Pose, Pose]:
 
 UNFINISHED: tuple[Scene, ...] = (
     Scene("0 in, robot at the start", ALL_ROW, (START,)),
+    Scene("0 in, robot parked in the goal zone", ALL_ROW, _parked(0.0), LEFT),
     Scene("1 in, robot below it", ONE_IN, ((MID_SLOT, 0.8, UP),)),
+    Scene("1 in, robot parked in the goal zone", ONE_IN, _parked(-0.3), LEFT),
     Scene("2 in, robot below them", TWO_IN, ((0.4, 0.8, UP),)),
     Scene("2 in, robot parked in the goal zone", TWO_IN, _parked(-0.3), LEFT),
     Scene("2 in, robot parked between them", SPLIT_IN, _parked(0.0), LEFT),
