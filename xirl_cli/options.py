@@ -81,15 +81,18 @@ def with_default(help_text: str, shown: str) -> str:
     return f"{text.removesuffix('.')} {DEFAULT_MARK}{shown}){stop}".lstrip()
 
 
+def help_paragraphs(help_text: str) -> list[str]:
+    """The paragraphs of a help text as written, up to click's ``\\f`` (what follows it
+    is not for the help)."""
+    return re.split(r"\n\s*\n", help_text.partition("\f")[0].strip())
+
+
 def reflowed(help_text: str) -> str:
     """``help_text`` with each paragraph's single line breaks made spaces, so the
     terminal wraps it; a paragraph marked ``\\b`` (click's "keep my lines") and what
-    follows a ``\\f`` (text not for the help) are left as written."""
+    follows a ``\\f`` are left as written."""
     shown, cut, hidden = help_text.partition("\f")
-    paragraphs = [
-        p if p.lstrip("\n").startswith("\b") else " ".join(p.split("\n"))
-        for p in re.split(r"\n\s*\n", shown.strip())
-    ]
+    paragraphs = [p if p.startswith("\b") else p.replace("\n", " ") for p in help_paragraphs(shown)]
     ending = shown[len(shown.rstrip()) :] if cut else ""
     return "\n\n".join(paragraphs) + ending + cut + hidden
 

@@ -27,7 +27,7 @@ from typing import Any
 import typer
 import typer.main
 
-from xirl_cli.options import DEFAULT_MARK, plain_default
+from xirl_cli.options import DEFAULT_MARK, help_paragraphs, plain_default
 from xirl_core.io import atomic_write_bytes
 
 DEFAULT_PAGE = "docs/cli.md"
@@ -143,12 +143,8 @@ def _depth(ctx: Any) -> int:
 def _paragraphs(text: str | None) -> list[str]:
     """Help text as paragraphs of one line each: click's ``\\f`` cuts what follows,
     ``\\b`` (keep line breaks) is dropped, wrapped lines are joined."""
-    if not text:
-        return []
-    text = text.split("\f", 1)[0]
-    blocks = re.split(r"\n\s*\n", text.strip())
     out = []
-    for block in blocks:
+    for block in help_paragraphs(text or ""):
         words = " ".join(line.strip() for line in block.splitlines() if line.strip() != "\b")
         if words:
             out.append(words)
