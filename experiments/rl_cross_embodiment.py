@@ -1,4 +1,5 @@
-"""The tables and figure of docs/results.md's "Policies" from records/rl-science.
+"""The per-seed tables and curves of docs/results.md's "Earlier physics" runs made before
+sweeps, from records/rl-science.
 
 The runs were made before ``xirl sweep`` (``experiments/grids/rl-science*.yaml`` run
 them now; ``xirl report`` reads those): plain `xirl train-rl` run folders named

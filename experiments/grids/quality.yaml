@@ -1,5 +1,5 @@
 # Does the cpu preset learn a cross-body progress embedding? (docs/design/presets.md,
-# "Quality"; docs/results.md, "Encoders"). For each held-out body: TCC with the cpu
+# "Quality"; docs/results.md, "Earlier physics"). For each held-out body: TCC with the cpu
 # preset on the other three, on the dataset of docs/results.md (120 scripted demos per
 # body at 96 px: 12 valid videos each), its untrained control (the same encoder and
 # seed, 0 iterations) and the same training in fp32 arithmetic (against the preset's

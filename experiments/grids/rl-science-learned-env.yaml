@@ -1,6 +1,6 @@
 # The TCC reward plus the sparse env reward (`--reward tcc --env-reward-weight 1`:
 # reward learned+env, weight 1) on held-out longstick, where the TCC reward alone stops
-# at two blocks of three (docs/results.md, "Held-out longstick"): the encoder of
+# at two blocks of three (docs/results.md, "Earlier physics"): the encoder of
 # rl-science.yaml (same settings, same cell IDs), SAC with the cpu preset, 75k steps,
 # 3 seeds.
 #

@@ -1,4 +1,4 @@
-# The paper's same-embodiment setting on the CPU (docs/results.md, "Same embodiment"):
+# The paper's same-embodiment setting on the CPU (docs/results.md, "Earlier physics"):
 # a TCC encoder trained on mediumstick's demos alone (the cpu preset, the dataset of
 # rl-science.yaml), then SAC with the cpu preset on mediumstick, 250k steps, 3 seeds,
 # to set beside rl-science.yaml's encoder that never saw a mediumstick.

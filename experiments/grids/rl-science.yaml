@@ -1,4 +1,4 @@
-# Does the TCC reward teach a held-out body? (docs/results.md, "Policies"). SAC with
+# Does the TCC reward teach a held-out body? (docs/results.md, "Earlier physics"). SAC with
 # the cpu preset (the paper's steps: longstick 75k, mediumstick 250k) on held-out
 # longstick and mediumstick, rewarded by the TCC encoder trained on the other three
 # bodies (the pretrainings of quality.yaml: same settings, same cell IDs), by its
