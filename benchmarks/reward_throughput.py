@@ -72,7 +72,8 @@ def main() -> None:
                 full = max(full, rate(lambda f=frames, r=reward: r(f), batch, args.seconds))
                 with torch.no_grad():
                     bare = max(
-                        bare, rate(lambda x=ready, e=embedder: e.encoder(x), batch, args.seconds)
+                        bare,
+                        rate(lambda x=ready, e=embedder: e.fast_encoder(x), batch, args.seconds),
                     )
             overhead = 1.0 - full / bare
             print(

@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from xirl_core.models import ENCODERS, Embedder, SmallCNN
+from xirl_core.preprocess import preprocess_frames
 
 
 @pytest.mark.parametrize("size", [32, 64, 128])
@@ -94,3 +95,17 @@ def test_the_cpu_encoders_initial_spread_does_not_shrink_with_the_image_size():
 
     at_64 = spread(64)
     assert all(spread(size) > 0.8 * at_64 for size in (96, 112, 128))
+
+
+@pytest.mark.parametrize("name", ["small_cnn", "resnet18"])
+def test_embedder_runs_channels_last_with_the_plain_encoders_values(name):
+    torch.manual_seed(0)
+    net = ENCODERS[name](embedding_dim=8).eval()
+    frames = (np.random.default_rng(1).random((3, 48, 48, 3)) * 255).astype(np.uint8)
+    with torch.no_grad():
+        plain = net(preprocess_frames(frames, 32).contiguous())
+    embedder = Embedder(net, image_size=32)
+    convs = [p for p in net.parameters() if p.dim() == 4]
+    assert all(p.is_contiguous(memory_format=torch.channels_last) for p in convs)
+    assert not all(p.is_contiguous() for p in convs)  # the layout did change
+    assert torch.allclose(embedder.embed(frames), plain, atol=1e-5)

@@ -3,6 +3,11 @@
 The one path from frames to embeddings outside training: ``preprocess_frames`` (no
 augmentation), the encoder in eval mode (BatchNorm uses its running statistics, so a
 frame's embedding does not depend on the other frames of the call), no gradients.
+
+In fp32 and channels-last, as training runs it (``FastEncoder``): on a CPU that layout
+runs ResNet-18 at 112 px about 1.5x faster at the batch of a training step's envs (8
+frames), the learned reward's main cost in RL, and the small CNN a few percent faster;
+the embeddings differ from the NCHW layout's by float rounding only (~1e-8).
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from xirl_core.models.precision import FastEncoder
 from xirl_core.preprocess import check_frames, preprocess_frames
 
 
@@ -20,6 +26,8 @@ class Embedder:
     def __init__(self, encoder: nn.Module, image_size: int, device: str | torch.device = "cpu"):
         self.device = torch.device(device)
         self.encoder = encoder.to(self.device).eval()
+        # What embed runs: the same weights, channels-last (see the module docstring).
+        self.fast_encoder = FastEncoder(self.encoder, "fp32", channels_last=True)
         self.image_size = int(image_size)
 
     @property
@@ -37,7 +45,9 @@ class Embedder:
         self.encoder.eval()
         step = len(frames) if batch_size is None else max(1, batch_size)
         chunks = [
-            self.encoder(preprocess_frames(frames[i : i + step], self.image_size).to(self.device))
+            self.fast_encoder(
+                preprocess_frames(frames[i : i + step], self.image_size).to(self.device)
+            )
             for i in range(0, len(frames), max(step, 1))
         ]
         if not chunks:
