@@ -111,6 +111,29 @@ def test_eval_alignment_scenes_need_a_goal_and_xmagical(trained, tiny_dataset, t
     assert result.exit_code == 1 and f"run `xirl embed-goal {bare}` first" in result.stderr
 
 
+def test_eval_alignment_scores_a_kept_checkpoint_without_writing(trained, tmp_path):
+    """``--checkpoint ITER``: that checkpoint's figures, its reward made in memory; the
+    model's checkpoint gives the figures of the run's own reward."""
+    assert invoke("embed-goal", str(trained)).exit_code == 0
+    before = {p.name: p.read_bytes() for p in trained.iterdir() if p.is_file()}
+    reports = {}
+    for name, extra in (("3", ["--checkpoint", "3"]), ("6", ["--checkpoint", "6"]), ("model", [])):
+        out = tmp_path / f"{name}.json"
+        result = invoke(
+            "eval-alignment", str(trained), "--rollouts", "0", "--json", str(out), *extra
+        )
+        assert result.exit_code == 0, result.output
+        reports[name] = json.loads(out.read_text())
+    assert reports["3"]["checkpoint"] == "iter_0000003.pt" and reports["3"]["has_reward"]
+    assert "checkpoint" not in reports["model"]
+    assert reports["6"]["embodiments"] == reports["model"]["embodiments"]
+    assert reports["3"]["embodiments"] != reports["6"]["embodiments"]
+    assert {p.name: p.read_bytes() for p in trained.iterdir() if p.is_file()} == before
+    result = invoke("eval-alignment", str(trained), "--rollouts", "0", "--checkpoint", "4")
+    assert result.exit_code == 1
+    assert "has no checkpoint of iteration 4 (kept: 3, 6)" in one_error(result)
+
+
 @pytest.fixture
 def collapsed(tiny_dataset, tmp_path):
     """A run whose encoder maps every frame to about one point: its head's weights are

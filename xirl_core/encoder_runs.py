@@ -48,6 +48,17 @@ def list_checkpoints(run_dir: Path) -> list[Path]:
     return [p for m, p in sorted(found, key=lambda item: int(item[0].group(1)))]
 
 
+def checkpoint_at(run_dir: Path, iteration: int) -> Path:
+    """The kept checkpoint of ``iteration``; RunError naming the kept ones if there is none."""
+    path = Path(run_dir) / CHECKPOINT_DIR / checkpoint_name(iteration)
+    if not path.is_file():
+        kept = [int(m.group(1)) for p in list_checkpoints(run_dir)
+                if (m := CHECKPOINT_PATTERN.fullmatch(p.name))]  # fmt: skip
+        has = ", ".join(map(str, kept)) if kept else "none"
+        raise RunError(f"{run_dir} has no checkpoint of iteration {iteration} (kept: {has})")
+    return path
+
+
 def latest_checkpoint(run_dir: Path) -> Path | None:
     """The newest checkpoint: the one a resume continues from and the reward uses."""
     found = list_checkpoints(run_dir)

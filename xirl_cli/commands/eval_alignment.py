@@ -43,6 +43,15 @@ def eval_alignment(
             "(positive: the reward's optimum is the task). Needs `xirl embed-goal`.",
         ),
     ] = False,
+    checkpoint: Annotated[
+        int | None,
+        typer.Option(
+            metavar="ITER",
+            help="Score the run's kept checkpoint of iteration ITER (checkpoints/"
+            "iter_<ITER>.pt) instead of its model, with its goal embedded in memory: "
+            "nothing is written to the run, which may still be training.",
+        ),
+    ] = None,
 ) -> None:
     """Does the embedding follow task progress? Kendall's tau and more, per embodiment.
 
@@ -83,6 +92,7 @@ def eval_alignment(
                 device=resolve_device(device),
                 on_progress=lambda text: progress.update("eval-alignment", stage=text),
                 scenes=scenes,
+                checkpoint=checkpoint,
             )
         finally:
             progress.stop()
@@ -100,8 +110,10 @@ def eval_alignment(
 
 
 def report_table(report: dict[str, Any]) -> Table:
+    which = f" ({report['checkpoint']})" if report.get("checkpoint") else ""
     table = Table(
-        title=f"{report['run']}: {report['split']} split, up to {report['max_videos']} videos"
+        title=f"{report['run']}{which}: {report['split']} split, "
+        f"up to {report['max_videos']} videos"
     )
     for name in ("embodiment", "videos"):
         table.add_column(name)

@@ -38,7 +38,7 @@ from xirl_core.evaluation.scenes import check_scenes
 from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.io import atomic_write_json
 from xirl_core.models.embedder import Embedder
-from xirl_core.reward.goal import REWARD_FILE
+from xirl_core.reward.goal import REWARD_FILE, checkpoint_reward
 from xirl_core.reward.model import RewardModel, load_reward
 
 ProgressCallback = Callable[[str], None]
@@ -55,10 +55,13 @@ def evaluate_encoder(
     device: str | torch.device = "cpu",
     on_progress: ProgressCallback | None = None,
     scenes: bool = False,
+    checkpoint: int | None = None,
 ) -> dict[str, Any]:
     """The figures above, as a JSON-ready dict (``nan`` becomes None). ``scenes``: also
     the hand-placed scene check and its finish margin per body (needs a goal and an
-    X-MAGICAL dataset; xirl_core.evaluation.scenes)."""
+    X-MAGICAL dataset; xirl_core.evaluation.scenes). ``checkpoint``: score the kept
+    checkpoint of that iteration instead of the run's model, its reward made in memory
+    (``checkpoint_reward``): how the figures move over training, even while it trains."""
     rollouts = capped("rollouts", rollouts)
     run = Path(run_dir)
     metadata = rf.read_metadata(run, PRETRAINING_RUN)
@@ -70,7 +73,12 @@ def evaluate_encoder(
         raise DatasetError(
             f"embodiment {missing[0]!r} not found in {root / split} (has: {', '.join(present)})"
         )
-    reward = load_reward(run, device) if (run / REWARD_FILE).is_file() else None
+    if checkpoint is not None:
+        chosen_checkpoint = encoder_runs.checkpoint_at(run, checkpoint)
+        reward = checkpoint_reward(run, chosen_checkpoint, root, device)
+    else:
+        chosen_checkpoint = None
+        reward = load_reward(run, device) if (run / REWARD_FILE).is_file() else None
     is_xmagical = read_manifest(root) is not None
     if scenes and reward is None:
         raise RewardError(f"the scene check scores a reward: run `xirl embed-goal {run}` first")
@@ -110,6 +118,7 @@ def evaluate_encoder(
     return _jsonable(
         {
             "run": str(run),
+            **({"checkpoint": chosen_checkpoint.name} if chosen_checkpoint else {}),
             "dataset": str(root),
             "split": split,
             "holdout": metadata.get("holdout"),

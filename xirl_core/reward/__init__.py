@@ -3,7 +3,7 @@
 from xirl_core.reward.distances import DISTANCES
 from xirl_core.reward.embed import embed_video
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE
-from xirl_core.reward.goal import describe_reward, embed_goal
+from xirl_core.reward.goal import checkpoint_reward, describe_reward, embed_goal
 from xirl_core.reward.model import (
     REWARD_KINDS,
     GoalDistanceReward,
@@ -20,6 +20,7 @@ __all__ = [
     "GoalDistanceReward",
     "GoalProbabilityReward",
     "RewardModel",
+    "checkpoint_reward",
     "describe_reward",
     "embed_goal",
     "embed_video",

@@ -15,10 +15,14 @@ Writes ``reward.json`` (the kind, its settings, the render size, and the checkpo
 was made from with its sha256) into the run folder; ``load_reward`` refuses a run
 without it, or whose checkpoint changed since. A run that ``xirl pretrain`` is still
 training is refused: its goal would be of a checkpoint about to be replaced.
+``checkpoint_reward`` makes the same reward of any kept checkpoint, in memory only, so
+that a checkpoint of a run still training can be scored (``xirl eval-alignment
+--checkpoint``) without touching the run.
 """
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -35,11 +39,19 @@ from xirl_core.errors import DatasetError, RewardError
 from xirl_core.folder_kinds import PRETRAINING_RUN
 from xirl_core.folder_lock import check_unlocked
 from xirl_core.io import atomic_write_json, file_sha256
+from xirl_core.models.embedder import Embedder
 from xirl_core.preprocess import resize_frames
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION
-from xirl_core.reward.model import REWARD_KINDS
+from xirl_core.reward.model import REWARD_KINDS, RewardModel
 
-__all__ = ["GOAL_FILE", "REWARD_FILE", "describe_reward", "embed_goal", "file_sha256"]
+__all__ = [
+    "GOAL_FILE",
+    "REWARD_FILE",
+    "checkpoint_reward",
+    "describe_reward",
+    "embed_goal",
+    "file_sha256",
+]
 
 
 def embed_goal(
@@ -58,19 +70,64 @@ def embed_goal(
     """
     run = Path(run_dir)
     check_unlocked(run, "pretrain")
+    root = _dataset(run, data_root)
+    checkpoint = encoder_runs.model_checkpoint(run)
+    if checkpoint is None:
+        raise RewardError(f"{run} has no checkpoint yet: train it with `xirl pretrain`")
+    info, _ = _embed(run, checkpoint, root, run, distance, device, batch_size, force)
+    atomic_write_json(run / REWARD_FILE, info)
+    return info
+
+
+def checkpoint_reward(
+    run_dir: Path,
+    checkpoint: Path,
+    data_root: Path | None = None,
+    device: str | torch.device = "cpu",
+    batch_size: int = 256,
+) -> RewardModel:
+    """The reward ``embed_goal`` would make of ``checkpoint``, held in memory: the figures
+    of a checkpoint before the run's model, or of a run still training, with nothing
+    written to the run. An encoder that does not yet separate first from last frames
+    gives no reward (RewardError), as embed_goal refuses it."""
+    run = Path(run_dir)
+    root = _dataset(run, data_root)
+    with tempfile.TemporaryDirectory() as scratch:
+        info, embedder = _embed(
+            run, checkpoint, root, Path(scratch), None, device, batch_size, True
+        )
+        if info.get("forced"):
+            raise RewardError(
+                f"{checkpoint.name} of {run} does not separate first from last frames yet "
+                f"(mean first-frame distance to the goal {info['mean_first_frame_distance']:.3g}):"
+                " no reward to score"
+            )
+        render = info["render_size"]
+        render_size = tuple(render) if isinstance(render, list) else render
+        return REWARD_KINDS[info["kind"]].load(Path(scratch), info, embedder, render_size)
+
+
+def _embed(
+    run: Path,
+    checkpoint: Path,
+    root: Path,
+    out: Path,
+    distance: str | None,
+    device: str | torch.device,
+    batch_size: int,
+    force: bool = False,
+) -> tuple[dict[str, Any], Embedder]:
+    """reward.json's fields for ``checkpoint`` and its embedder; the kind's files (the
+    goal) are written into ``out``."""
     metadata = rf.read_metadata(run, PRETRAINING_RUN)
     kind = REWARD_KINDS[ALGORITHMS[rf.read_config(run, PRETRAINING_RUN).algo].reward_kind]
-    root = Path(data_root) if data_root is not None else Path(metadata["dataset"])
     embodiments = metadata["embodiments"]
     records = list_videos(root, "train", embodiments)
     if not records:
         raise DatasetError(f"no training videos of {embodiments} in {root / 'train'}")
-    checkpoint = encoder_runs.model_checkpoint(run)
-    if checkpoint is None:
-        raise RewardError(f"{run} has no checkpoint yet: train it with `xirl pretrain`")
     embedder = encoder_runs.load_embedder(run, device, checkpoint)
     pairs = np.stack([_first_and_last(r, embedder.image_size) for r in records])
-    own = kind.embed(run, embedder, pairs, distance, batch_size, force)
+    own = kind.embed(out, embedder, pairs, distance, batch_size, force)
     info = {
         "version": REWARD_VERSION,
         "kind": kind.name,
@@ -84,8 +141,14 @@ def embed_goal(
         "checkpoint": checkpoint.relative_to(run).as_posix(),
         "checkpoint_sha256": file_sha256(checkpoint),
     }
-    atomic_write_json(run / REWARD_FILE, info)
-    return info
+    return info, embedder
+
+
+def _dataset(run: Path, data_root: Path | None) -> Path:
+    """``data_root``, else the dataset the run trained on (its metadata)."""
+    if data_root is not None:
+        return Path(data_root)
+    return Path(rf.read_metadata(run, PRETRAINING_RUN)["dataset"])
 
 
 def describe_reward(info: dict[str, Any]) -> str:
