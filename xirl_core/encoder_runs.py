@@ -52,9 +52,9 @@ def checkpoint_at(run_dir: Path, iteration: int) -> Path:
     """The kept checkpoint of ``iteration``; RunError naming the kept ones if there is none."""
     path = Path(run_dir) / CHECKPOINT_DIR / checkpoint_name(iteration)
     if not path.is_file():
-        kept = [int(m.group(1)) for p in list_checkpoints(run_dir)
-                if (m := CHECKPOINT_PATTERN.fullmatch(p.name))]  # fmt: skip
-        has = ", ".join(map(str, kept)) if kept else "none"
+        found = list_checkpoints(run_dir)  # iter_*.pt only, so each name matches
+        kept = [str(int(CHECKPOINT_PATTERN.fullmatch(p.name).group(1))) for p in found]
+        has = ", ".join(kept) if kept else "none"
         raise RunError(f"{run_dir} has no checkpoint of iteration {iteration} (kept: {has})")
     return path
 
