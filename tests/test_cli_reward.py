@@ -168,6 +168,18 @@ def test_embed_goal_refuses_an_encoder_that_learned_nothing_unless_forced(collap
     assert invoke("eval-alignment", str(collapsed), "--rollouts", "0").exit_code == 0
 
 
+def test_eval_alignment_of_a_collapsed_checkpoint_is_one_error_line(collapsed):
+    """``--checkpoint`` makes no reward of an encoder that learned nothing (and no forced
+    one behind the user's back), and writes nothing to the run."""
+    from xirl_core import encoder_runs
+
+    iteration = int(encoder_runs.model_checkpoint(collapsed).stem.split("_")[1])
+    args = ["eval-alignment", str(collapsed), "--rollouts", "0", "--checkpoint", str(iteration)]
+    error = one_error(invoke(*args))
+    assert f"iter_{iteration:07d}.pt of {collapsed} does not separate first from last" in error
+    assert not (collapsed / "reward.json").exists() and not (collapsed / "goal.npy").exists()
+
+
 def test_a_trained_encoders_reward_records_its_separation(trained):
     assert invoke("embed-goal", str(trained)).exit_code == 0
     info = json.loads((trained / "reward.json").read_text())
