@@ -5,9 +5,10 @@ augmentation), the encoder in eval mode (BatchNorm uses its running statistics, 
 frame's embedding does not depend on the other frames of the call), no gradients.
 
 In fp32 and channels-last, as training runs it (``FastEncoder``): on a CPU that layout
-runs ResNet-18 at 112 px about 1.5x faster at the batch of a training step's envs (8
-frames), the learned reward's main cost in RL, and the small CNN a few percent faster;
-the embeddings differ from the NCHW layout's by float rounding only (~1e-8).
+makes the learned reward of ResNet-18 at 112 px about 1.6x faster at the batch of a
+training step's envs (8 frames), its main cost in RL, and the small CNN's 1.3-1.5x
+(docs/design/reward.md, "Speed"); the embeddings differ from the NCHW layout's by float
+rounding only (~1e-8).
 """
 
 from __future__ import annotations
