@@ -42,7 +42,7 @@ from xirl_core.io import atomic_write_json, file_sha256
 from xirl_core.models.embedder import Embedder
 from xirl_core.preprocess import resize_frames
 from xirl_core.reward.files import GOAL_FILE, REWARD_FILE, REWARD_VERSION
-from xirl_core.reward.model import REWARD_KINDS, RewardModel
+from xirl_core.reward.model import REWARD_KINDS, RewardModel, recorded_render_size
 
 __all__ = [
     "GOAL_FILE",
@@ -75,6 +75,8 @@ def embed_goal(
     if checkpoint is None:
         raise RewardError(f"{run} has no checkpoint yet: train it with `xirl pretrain`")
     info, _ = _embed(run, checkpoint, root, run, distance, device, batch_size, force)
+    info["checkpoint"] = checkpoint.relative_to(run).as_posix()
+    info["checkpoint_sha256"] = file_sha256(checkpoint)  # what load_reward checks
     atomic_write_json(run / REWARD_FILE, info)
     return info
 
@@ -102,9 +104,8 @@ def checkpoint_reward(
                 f"(mean first-frame distance to the goal {info['mean_first_frame_distance']:.3g}):"
                 " no reward to score"
             )
-        render = info["render_size"]
-        render_size = tuple(render) if isinstance(render, list) else render
-        return REWARD_KINDS[info["kind"]].load(Path(scratch), info, embedder, render_size)
+        kind = REWARD_KINDS[info["kind"]]
+        return kind.load(Path(scratch), info, embedder, recorded_render_size(info))
 
 
 def _embed(
@@ -117,8 +118,8 @@ def _embed(
     batch_size: int,
     force: bool = False,
 ) -> tuple[dict[str, Any], Embedder]:
-    """reward.json's fields for ``checkpoint`` and its embedder; the kind's files (the
-    goal) are written into ``out``."""
+    """reward.json's fields for ``checkpoint`` but the checkpoint's own, and its
+    embedder; the kind's files (the goal) are written into ``out``."""
     metadata = rf.read_metadata(run, PRETRAINING_RUN)
     kind = REWARD_KINDS[ALGORITHMS[rf.read_config(run, PRETRAINING_RUN).algo].reward_kind]
     embodiments = metadata["embodiments"]
@@ -138,8 +139,6 @@ def _embed(
         "num_videos": len(records),
         "embodiments": embodiments,
         "dataset": str(root.resolve()),
-        "checkpoint": checkpoint.relative_to(run).as_posix(),
-        "checkpoint_sha256": file_sha256(checkpoint),
     }
     return info, embedder
 

@@ -305,6 +305,12 @@ def check_reward(run_dir: Path) -> tuple[RewardKind, dict[str, Any]]:
     return kind, info
 
 
+def recorded_render_size(info: dict[str, Any]) -> RenderSize:
+    """reward.json's ``render_size`` as the reward takes it (JSON keeps [h, w] as a list)."""
+    render = info.get("render_size")
+    return tuple(render) if isinstance(render, list) else render
+
+
 def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardModel:
     """The reward of a pretraining run whose goal ``xirl embed-goal`` has embedded."""
     run = Path(run_dir)
@@ -324,9 +330,7 @@ def load_reward(run_dir: Path, device: str | torch.device = "cpu") -> RewardMode
             f"the checkpoint {checkpoint} is not the one {run}'s goal was embedded with "
             f"(sha256 {actual[:12]} != {expected[:12]}); {redo}"
         )
-    render = info.get("render_size")
-    render_size = tuple(render) if isinstance(render, list) else render
     try:
-        return kind.load(run, info, embedder, render_size)
+        return kind.load(run, info, embedder, recorded_render_size(info))
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise RewardError(f"unreadable reward of {run} ({exc}); {redo}") from exc
