@@ -13,7 +13,7 @@ import yaml
 
 from xirl_core.algos import ALGORITHMS, Algorithm
 from xirl_core.config.layers import resolve_layers
-from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
+from xirl_core.config.pretrain import PRETRAIN_PRESETS, PretrainConfig, pretrain_preset
 from xirl_core.data.frame_cache import FrameCache
 from xirl_core.data.samplers import FRAME_SAMPLERS, make_frame_sampler
 from xirl_core.encoder_runs import build_encoder
@@ -108,11 +108,11 @@ def test_the_registry_names_the_papers_algorithms():
         assert cls.reward_kind in REWARD_KINDS
         for field_name, field in cls.loss_config.model_fields.items():  # help texts
             assert field.description, f"{name} loss.{field_name}"
-        assert set(cls.presets) <= {"paper", "cpu"}
+        assert set(cls.presets) <= set(PRETRAIN_PRESETS)
 
 
 @pytest.mark.parametrize("name", NAMES)
-@pytest.mark.parametrize("preset", ["paper", "cpu"])
+@pytest.mark.parametrize("preset", ["paper", "cpu", "cpu-small"])
 def test_every_preset_validates_and_round_trips(name, preset):
     config = resolve_layers(PretrainConfig, pretrain_preset(preset, name))
     assert config.algo == name and config.preset == preset
@@ -120,7 +120,7 @@ def test_every_preset_validates_and_round_trips(name, preset):
     assert isinstance(config.loss, ALGORITHMS[name].loss_config)
     shared = resolve_layers(PretrainConfig, pretrain_preset(preset))  # TCC's
     assert config.optim == shared.optim and config.augment == shared.augment
-    if preset == "cpu" and name != "imagenet":
+    if preset != "paper" and name != "imagenet":
         assert config.model == shared.model.model_copy(update=ALGORITHMS[name].required_model)
 
 
@@ -138,11 +138,11 @@ def test_preset_values_per_algorithm():
         "imagenet": ((40, 4, 0), (32, 4, 0)),
         "simclr": ((8, 16, 4000), (8, 8, 3000)),
     }
-    for name, rows in table.items():
-        for preset, row in zip(("paper", "cpu"), rows, strict=True):
+    for name, (paper, cpu) in table.items():
+        for preset, row in (("paper", paper), ("cpu", cpu), ("cpu-small", cpu)):
             c = get(preset, name)
             assert (c.data.frames_per_video, c.data.videos_per_batch, c.train.max_iters) == row
-    for preset in ("paper", "cpu"):
+    for preset in ("paper", "cpu", "cpu-small"):
         assert get(preset, "lifs").train.early_stopping_patience == 4
         assert get(preset, "tcc").train.early_stopping_patience is None
         assert get(preset, "goal-classifier").model.embedding_dim == 1
@@ -154,7 +154,11 @@ def test_preset_values_per_algorithm():
         )
         assert get(preset, "tcn").loss.temperature == 0.1
     assert get("paper", "imagenet").data.image_size == 112
-    assert get("cpu", "imagenet").data.image_size == 64
+    assert get("cpu", "imagenet").data.image_size == 112
+    assert get("cpu-small", "imagenet").data.image_size == 64
+    # the cpu baselines train the cpu preset's encoder, as TCC does
+    assert {get("cpu", name).model.encoder for name in table} == {"resnet18"}
+    assert get("cpu-small", "tcn").model.encoder == "small_cnn"
     assert get("paper", "tcc").loss.temperature == 1.0 and get("cpu", "tcc").loss.temperature == 0.1
 
 
@@ -224,9 +228,11 @@ def test_a_tcc_config_written_before_the_baselines_loads_and_fingerprints_as_bef
     }
     new = {k: list(v) if isinstance(v, tuple) else v for k, v in config.fingerprint().items()}
     assert new == old
-    again = resolve_layers(PretrainConfig, pretrain_preset("cpu"), {"data": {"root": "data/xm96"}})
+    again = resolve_layers(
+        PretrainConfig, pretrain_preset("cpu-small"), {"data": {"root": "data/xm96"}}
+    )
     again = again.model_copy(update={"data": config.data, "train": config.train})
-    # What a resume compares: the cpu recipe since differs in weight decay (0) and in a
+    # What a resume compares: the small-CNN recipe since differs in weight decay (0) and in a
     # depth resolved from the image size (the same 4 blocks at 64 px) only.
     changed = {"optim.weight_decay": (1e-4, 0.0), "model.depth": (None, 4)}
     before, now = config.fingerprint(), again.fingerprint()

@@ -44,7 +44,8 @@ def test_holdout_run_with_default_folder_and_summary(tiny_dataset, tmp_path, mon
     assert "run folder: runs/pretrain/tcc-holdout-gripper" in result.stdout
     row = next(line for line in result.stdout.splitlines() if "(held out)" in line)
     assert row.split()[0] == "gripper" and len(row.split()) == 6  # loss, tau, tau cross
-    assert "encoder small_cnn: random weights" in result.stderr
+    assert config.model.encoder == "resnet18"  # the cpu preset's encoder, random init
+    assert "encoder resnet18: random weights" in result.stderr
 
 
 def test_same_embodiment_folder_name_and_config_file(tiny_dataset, tmp_path, monkeypatch):
@@ -128,7 +129,7 @@ def test_an_older_run_with_relative_paths_still_resumes(tiny_dataset, tmp_path, 
         (["--holdout", "shortstick", *TINY], "holdout 'shortstick' is in neither"),
         (["--embodiments", "shortstick", *TINY], "embodiment 'shortstick' not found"),
         ([*TINY, "--set", "data.videos_per_batch=9"], "a batch holds data.videos_per_batch=9"),
-        (["--preset", "gpu"], "unknown preset 'gpu'; known: paper, cpu"),
+        (["--preset", "gpu"], "unknown preset 'gpu'; known: paper, cpu, cpu-small"),
         (["--data", "/no/such/dataset"], "dataset folder not found: /no/such/dataset"),
         (["--config", "/no/such.yaml"], "config file not found: /no/such.yaml"),
         (["--resume"], "--resume needs --out"),

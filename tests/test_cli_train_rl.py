@@ -53,13 +53,25 @@ def test_env_reward_run_with_default_folder(tmp_path, monkeypatch):
     run = tmp_path / "runs/rl/env-longstick-s3"
     config = RLConfig.load_yaml(run / "config.yaml")
     assert config.preset == "cpu" and config.reward == "env" and config.seed == 3
-    assert config.updates_per_step == 0.5  # the cpu preset's layer over the defaults
+    assert config.updates_per_step == 1.0  # the cpu preset: the reference's update rate
     records = read_metrics(run)
     assert all("step" in r for r in records)
     evals = [r for r in records if "eval/success" in r]
     assert [r["step"] for r in evals] == [48] and 0.0 <= evals[0]["eval/success"] <= 1.0
     assert (run / "videos" / "step_0000048_ep0.mp4").is_file()
     assert "final eval success" in result.stdout
+
+
+def test_named_preset_is_a_layer_the_flags_go_over(tmp_path):
+    out = tmp_path / "small"
+    result = invoke(
+        "--embodiment", "longstick", "--reward", "env", "--preset", "cpu-small",
+        "--out", str(out), *TINY,
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    config = RLConfig.load_yaml(out / "config.yaml")
+    assert (config.preset, config.updates_per_step) == ("cpu-small", 0.5)
+    assert (config.steps, config.eval_episodes) == (48, 1)  # the flags over the preset
 
 
 def test_learned_reward_defaults_to_the_pretraining_runs_folder(tcc_run, monkeypatch):
@@ -109,7 +121,7 @@ def test_resume_continues_to_more_steps(tmp_path):
         (["--reward", "foo"], "unknown reward 'foo'; known: env, debris_height, tcc"),
         (["--reward", "env", "--pretrained", "x"], "--pretrained is for learned rewards"),
         (["--set", "sac.lr=-1"], "invalid sac.lr -1: Input should be greater than 0"),
-        (["--preset", "gpu"], "unknown preset 'gpu'; known: cpu, paper"),
+        (["--preset", "gpu"], "unknown preset 'gpu'; known: cpu, cpu-small, paper"),
     ],
 )
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, args, message):

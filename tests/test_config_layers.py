@@ -63,11 +63,18 @@ def test_paper_preset_is_the_reference_table():
     )
     assert paper.loss.temperature == 1.0 and paper.train.max_iters == 4000
     assert paper.augment.crop.scale == (0.8, 1.0) and paper.model.init == "imagenet"
-    cpu = resolve_layers(PretrainConfig, pretrain_preset("cpu"))
-    assert cpu.preset == "cpu" and cpu.model_dump(
+    small = resolve_layers(PretrainConfig, pretrain_preset("cpu-small"))
+    assert small.preset == "cpu-small" and small.model_dump(
         exclude={"preset"}
     ) == PretrainConfig().model_dump(exclude={"preset"})
-    assert set(PRETRAIN_PRESETS) == {"paper", "cpu"}
+    cpu = resolve_layers(PretrainConfig, pretrain_preset("cpu"))
+    assert (cpu.model.encoder, cpu.model.init, cpu.data.image_size) == ("resnet18", "random", 112)
+    assert cpu.data.short_videos == "pad" and cpu.loss.temperature == 0.1
+    # the rest is the small CNN's training recipe
+    assert cpu.model_dump(exclude={"preset", "model", "data"}) == small.model_dump(
+        exclude={"preset", "model", "data"}
+    )
+    assert set(PRETRAIN_PRESETS) == {"paper", "cpu", "cpu-small"}
 
 
 @pytest.mark.parametrize(
@@ -129,7 +136,11 @@ def test_rl_presets_are_layers_over_the_defaults():
 
     assert all(isinstance(RL_PRESETS[name], dict) for name in RL_PRESETS.names())
     cpu, paper = rl_preset("cpu", "gripper"), rl_preset("paper", "gripper")
-    assert cpu.sac == SACConfig() and cpu.updates_per_step == 0.5 and cpu.eval_episodes == 20
+    assert cpu.sac == SACConfig() and cpu.updates_per_step == 1.0 and cpu.eval_episodes == 20
+    small = rl_preset("cpu-small", "gripper")
+    assert small.updates_per_step == 0.5 and small.model_dump(
+        exclude={"preset", "updates_per_step"}
+    ) == cpu.model_dump(exclude={"preset", "updates_per_step"})
     assert paper.sac.hidden_sizes == [1024, 1024] and paper.sac.batch_size == 1024
     assert paper.updates_per_step == RLConfig.model_fields["updates_per_step"].default
     assert cpu.steps == paper.steps == PAPER_STEPS["gripper"]

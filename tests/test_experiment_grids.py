@@ -45,10 +45,10 @@ def test_first_light_grid_plans_what_the_first_light_script_ran(tmp_path):
         assert cell.config["train"]["num_threads"] == 1
     rl = plan.of_stage("train-rl")
     assert len(rl) == 12  # tcc, untrained, env, debris_height x 3 seeds
-    # the script's RL_OVERRIDES over the cpu preset, 100k steps
+    # the script's RL_OVERRIDES over the cpu-small preset (then named cpu), 100k steps
     for cell in rl:
         c = cell.config
-        assert (c["embodiment"], c["preset"], c["steps"]) == ("mediumstick", "cpu", 100_000)
+        assert (c["embodiment"], c["preset"], c["steps"]) == ("mediumstick", "cpu-small", 100_000)
         assert (c["updates_per_step"], c["seed_steps"], c["num_envs"]) == (0.5, 2000, 8)
         assert (c["eval_every"], c["eval_episodes"], c["torch_threads"]) == (5000, 20, 1)
         assert c["sac"]["hidden_sizes"] == [256, 256]
@@ -88,7 +88,7 @@ def test_rl_science_grids_plan_the_runs_of_rl_cross_embodiment(tmp_path):
     shown = {}
     for cell in main.of_stage("train-rl"):
         c = cell.config
-        assert (c["preset"], c["steps"]) == ("cpu", steps[c["embodiment"]])
+        assert (c["preset"], c["steps"]) == ("cpu-small", steps[c["embodiment"]])
         encoder = encoders.get(c.get("reward_run"))
         name = "env" if encoder is None else cell.axes["variant"]
         shown.setdefault((name, c["embodiment"]), set()).add(c["seed"])
@@ -107,7 +107,7 @@ def test_rl_science_grids_plan_the_runs_of_rl_cross_embodiment(tmp_path):
     bonus = plan_of("rl-science-learned-env", tmp_path)
     trained = next(
         c for c in main.of_stage("pretrain")
-        if c.axes == {"algorithm": "tcc", "embodiment": "longstick", "preset": "cpu",
+        if c.axes == {"algorithm": "tcc", "embodiment": "longstick", "preset": "cpu-small",
                       "variant": "trained"}
     )  # fmt: skip
     assert [c.id for c in bonus.of_stage("pretrain")] == [trained.id]

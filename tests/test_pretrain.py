@@ -74,7 +74,7 @@ def test_config_yaml_round_trip_and_aliases(tmp_path):
         ({"algo": "byol"}, "unknown algorithm 'byol'; known: tcc, xirl, tcn, lifs"),
         ({"model": {"encoder": "resnet"}}, "unknown encoder 'resnet'; known: small_cnn, resnet18"),
         ({"model": {"init": "imagenet"}}, "init 'imagenet' needs encoder 'resnet18'"),
-        ({"preset": "gpu"}, "unknown preset 'gpu'; known: paper, cpu"),
+        ({"preset": "gpu"}, "unknown preset 'gpu'; known: paper, cpu, cpu-small"),
         ({"loss": {"loss_type": "mse"}}, "unknown TCC loss type 'mse'"),
         ({"data": {"embodiments": "gripper", "holdout": "gripper"}}, "cannot be trained on"),
         ({"data": {"holdout": "a/b"}}, "'a/b' cannot be a category folder's name"),

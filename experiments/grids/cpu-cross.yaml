@@ -12,7 +12,7 @@ axes:
   algorithms: [tcc, env]
   embodiments: [mediumstick, longstick]
   seeds: [0, 1, 2]
-  presets: [cpu]
+  presets: [cpu-small]
 stages:
   collect:
     set: [num_demos=150, valid_fraction=0.1, image_size=64, workers=2]

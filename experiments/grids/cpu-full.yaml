@@ -20,7 +20,7 @@ axes:
   algorithms: [tcc, tcn, lifs, goal-classifier, simclr, env]
   embodiments: [longstick, mediumstick, shortstick, gripper]
   seeds: [0, 1, 2]
-  presets: [cpu]
+  presets: [cpu-small]
 stages:
   collect:
     set: [num_demos=120, image_size=96, workers=2]

@@ -1,26 +1,23 @@
 # The first RL on the corrected physics, held-out mediumstick, seeds 0-2: the sparse env
-# reward with the cpu SAC (0.5 updates per env step) and with the reference's 1 update
+# reward with the cpu-small SAC (0.5 updates per env step) and with the reference's 1 update
 # per step, and the TCC reward of the best recipe found by the scene check (112 px
-# demos, padded short videos: levers-combo.yaml, same cells) with the cpu SAC. Run as
+# demos, padded short videos: levers-combo.yaml, same cells) with the cpu-small SAC. Run as
 # two slices side by side, one job each and each in its own folder (a sweep locks its
 # folder), so the encoder's chain does not wait behind the env runs, which start first
 # in one sweep:
 #
-#   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner --only 'tcc-mediumstick-s0-cb537928'
+#   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner --only 'tcc-mediumstick-s0-*'
 #   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner-env --only 'env-*'
 #
-# Seeds 1 and 2 (added once seed 0 had run; seed 0's cells keep their IDs) are run for the
-# cpu SAC (variant utd05) first, in the encoder's folder:
-#
-#   xirl sweep experiments/grids/learner-mediumstick.yaml -o sweeps/learner \
-#     --only tcc-mediumstick-s1-8fd12050 --only tcc-mediumstick-s2-c4729415 \
-#     --only env-mediumstick-s1-55ddf522 --only env-mediumstick-s2-7d1a570b --jobs 2
+# Seeds 1 and 2 (added once seed 0 had run; seed 0's cells keep their IDs) were run for
+# the half-update SAC (variant utd05) first, in the encoder's folder. Made when the
+# cpu-small preset was named cpu: the records' folder IDs (records/learner) hash that name.
 setting: cross
 axes:
   algorithms: [tcc, env]
   embodiments: [mediumstick]
   seeds: [0, 1, 2]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     utd05: {pretrain: [data.image_size=112, data.short_videos=pad]}
     utd1:

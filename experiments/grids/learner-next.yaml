@@ -16,7 +16,7 @@ axes:
   algorithms: [tcc]
   embodiments: [mediumstick]
   seeds: [0]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     frames64:
       pretrain: [data.image_size=112, data.short_videos=pad, data.frames_per_video=64]

@@ -7,7 +7,7 @@ axes:
   algorithms: [tcc]
   embodiments: [mediumstick]
   seeds: [0]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     px112-pad: {pretrain: [data.image_size=112, data.short_videos=pad]}
 stages:

@@ -1,7 +1,7 @@
 # The two levers of the scene check not measured yet, each on top of the best recipe so
 # far (112 px demos, padded short videos: levers-combo.yaml's px112-pad, whose encoder
 # the learner-mediumstick RL used): the reference's encoder, ResNet-18 at 112 px, from
-# random init (no ImageNet weights can be fetched here; lr stays the cpu preset's 1e-4,
+# random init (no ImageNet weights can be fetched here; lr stays the cpu-small preset's 1e-4,
 # the reference's 1e-5 being for fine-tuning ImageNet weights), and twice the frames
 # per video (64; mediumstick's demos are 85 steps on average, so 32 frames skip every
 # other step or more). Up to the scene check, no RL:
@@ -12,7 +12,7 @@ axes:
   algorithms: [tcc]
   embodiments: [mediumstick]
   seeds: [0]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     resnet18:
       pretrain: [data.image_size=112, data.short_videos=pad, model.encoder=resnet18]

@@ -1,7 +1,7 @@
-# The recipe's levers on the current cpu preset (no weight decay, small CNN depth
+# The recipe's levers on the cpu-small preset (no weight decay, small CNN depth
 # following the image size), one at a time, on held-out mediumstick, up to the scene
 # check (finish margin), no RL. The base is scenes-cpu.yaml's collect (120 demos per
-# body at 96 px) and the cpu preset at 64 px; each variant changes one thing.
+# body at 96 px) and the cpu-small preset at 64 px; each variant changes one thing.
 #
 #   xirl sweep experiments/grids/levers-recipe.yaml -o sweeps/levers-recipe --jobs 2
 setting: cross
@@ -9,7 +9,7 @@ axes:
   algorithms: [tcc]
   embodiments: [mediumstick]
   seeds: [0]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     base: {}
     px112: {collect: [image_size=112], pretrain: [data.image_size=112]}

@@ -9,7 +9,7 @@ axes:
   algorithms: [tcc]
   embodiments: [mediumstick]
   seeds: [0]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     stepback30: {collect: [after_solved=30]}
     stepback30-px112:

@@ -9,7 +9,7 @@ axes:
   algorithms: [tcc]
   embodiments: [mediumstick]
   seeds: [0]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     base: {}
     temperature1: {pretrain: [loss.temperature=1.0]}

@@ -1,4 +1,4 @@
-# Does the cpu preset learn a cross-body progress embedding? (docs/design/presets.md,
+# Does the cpu-small preset learn a cross-body progress embedding? (docs/design/presets.md,
 # "Quality"; docs/results.md, "Earlier physics"). For each held-out body: TCC with the cpu
 # preset on the other three, on the dataset of docs/results.md (120 scripted demos per
 # body at 96 px: 12 valid videos each), its untrained control (the same encoder and
@@ -21,7 +21,7 @@ axes:
   algorithms: [tcc]
   embodiments: [gripper, shortstick, mediumstick, longstick]
   seeds: [0]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     trained: {}
     untrained: {pretrain: [train.max_iters=0]}

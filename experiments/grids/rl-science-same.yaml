@@ -1,6 +1,6 @@
 # The paper's same-embodiment setting on the CPU (docs/results.md, "Earlier physics"):
-# a TCC encoder trained on mediumstick's demos alone (the cpu preset, the dataset of
-# rl-science.yaml), then SAC with the cpu preset on mediumstick, 250k steps, 3 seeds,
+# a TCC encoder trained on mediumstick's demos alone (the cpu-small preset, the dataset of
+# rl-science.yaml), then SAC with the cpu-small preset on mediumstick, 250k steps, 3 seeds,
 # to set beside rl-science.yaml's encoder that never saw a mediumstick.
 #
 #   xirl sweep experiments/grids/rl-science-same.yaml -o sweeps/rl-science-same --jobs 2
@@ -10,7 +10,7 @@ axes:
   algorithms: [tcc]
   embodiments: [mediumstick]
   seeds: [0, 1, 2]
-  presets: [cpu]
+  presets: [cpu-small]
 stages:
   collect:
     set: [num_demos=120, image_size=96, workers=2]

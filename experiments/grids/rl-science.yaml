@@ -1,5 +1,5 @@
 # Does the TCC reward teach a held-out body? (docs/results.md, "Earlier physics"). SAC with
-# the cpu preset (the paper's steps: longstick 75k, mediumstick 250k) on held-out
+# the cpu-small preset (the paper's steps: longstick 75k, mediumstick 250k) on held-out
 # longstick and mediumstick, rewarded by the TCC encoder trained on the other three
 # bodies (the pretrainings of quality.yaml: same settings, same cell IDs), by its
 # untrained control (the `untrained` variant) and by the sparse env reward; 3 seeds,
@@ -19,7 +19,7 @@ axes:
   algorithms: [tcc, env]
   embodiments: [longstick, mediumstick]
   seeds: [0, 1, 2]
-  presets: [cpu]
+  presets: [cpu-small]
   variants:
     trained: {}
     untrained: {pretrain: [train.max_iters=0]}

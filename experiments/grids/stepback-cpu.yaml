@@ -8,7 +8,7 @@ axes:
   algorithms: [tcc]
   embodiments: [longstick, shortstick, gripper]
   seeds: [0]
-  presets: [cpu]
+  presets: [cpu-small]
 stages:
   collect:
     set: [num_demos=120, image_size=96, workers=2, after_solved=30]

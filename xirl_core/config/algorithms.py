@@ -40,8 +40,15 @@ class AlgorithmSettings:
     trains: bool = True
 
 
-# ImageNet's presets, both: the pretrained ResNet-18 without a head, zero iterations.
+# ImageNet's presets, all: the pretrained ResNet-18 without a head, zero iterations.
 _NO_ITERATIONS = {"train": {"max_iters": 0}}
+
+
+def _both_cpu(layer: Mapping[str, Any]) -> dict[str, Mapping[str, Any]]:
+    """An algorithm's layer over both cpu presets: its own values (frames per video, a
+    decoder...) are the same whichever encoder the shared preset picks."""
+    return {"cpu": layer, "cpu-small": layer}
+
 
 ALGORITHM_SETTINGS: Registry[AlgorithmSettings] = Registry(
     "algorithm",
@@ -65,7 +72,7 @@ ALGORITHM_SETTINGS: Registry[AlgorithmSettings] = Registry(
             TCNLossConfig,
             presets={
                 "paper": {"data": {"frames_per_video": 40}, "train": {"max_iters": 4000}},
-                "cpu": {"data": {"frames_per_video": 40}},
+                **_both_cpu({"data": {"frames_per_video": 40}}),
             },
         ),
         # Early stopping: 4 evaluations without a new best valid/loss (cpu: 1000
@@ -79,24 +86,26 @@ ALGORITHM_SETTINGS: Registry[AlgorithmSettings] = Registry(
                     "loss": {"decoder": "unet"},
                     "train": {"max_iters": 8000, "early_stopping_patience": 4},
                 },
-                "cpu": {
-                    "data": {"frames_per_video": 15},
-                    "loss": {"decoder": "unet"},
-                    "train": {"early_stopping_patience": 4},
-                },
+                **_both_cpu(
+                    {
+                        "data": {"frames_per_video": 15},
+                        "loss": {"decoder": "unet"},
+                        "train": {"early_stopping_patience": 4},
+                    }
+                ),
             },
         ),
         "goal-classifier": AlgorithmSettings(
             GoalClassifierLossConfig,
             presets={
                 "paper": {"data": {"frames_per_video": 15}, "train": {"max_iters": 6000}},
-                "cpu": {"data": {"frames_per_video": 15}},
+                **_both_cpu({"data": {"frames_per_video": 15}}),
             },
             required_model={"embedding_dim": 1},
         ),
         "imagenet": AlgorithmSettings(
             ImageNetLossConfig,
-            presets={"paper": _NO_ITERATIONS, "cpu": _NO_ITERATIONS},
+            presets={"paper": _NO_ITERATIONS, **_both_cpu(_NO_ITERATIONS)},
             required_model={"encoder": "resnet18", "init": "imagenet", "embedding_dim": None},
             trains=False,
         ),
@@ -110,7 +119,7 @@ ALGORITHM_SETTINGS: Registry[AlgorithmSettings] = Registry(
                     "data": {"videos_per_batch": 16, "frames_per_video": 8},
                     "train": {"max_iters": 4000},
                 },
-                "cpu": {"data": {"videos_per_batch": 8, "frames_per_video": 8}},
+                **_both_cpu({"data": {"videos_per_batch": 8, "frames_per_video": 8}}),
             },
         ),
     },

@@ -2,11 +2,11 @@
 
 Sub-models group the settings by the part they feed: ``data`` (which videos, how
 many per batch), ``model`` (the encoder), ``optim``, ``loss``, ``augment`` and
-``train`` (iterations, seed, device, logging). The model's defaults are the ``cpu``
-preset of TCC (a small CNN at 64 px, chosen by measurement on a 2-core CPU); ``paper``
-is a layer of the reference implementation's values over them (``PRETRAIN_PRESETS``;
-docs/design/presets.md lists the paper's text beside them), and each algorithm adds its own
-layer on top (``pretrain_preset``).
+``train`` (iterations, seed, device, logging). The model's defaults are the
+``cpu-small`` preset of TCC (a small CNN at 64 px, the first recipe measured on a 2-core
+CPU); ``cpu`` (ResNet-18 at 112 px) and ``paper`` (the reference implementation's values)
+are layers over them (``PRETRAIN_PRESETS``; docs/design/presets.md lists the paper's text
+beside them), and each algorithm adds its own layer on top (``pretrain_preset``).
 
 ``loss`` holds the chosen algorithm's own settings: each algorithm has a ``LossConfig``
 subclass (``xirl_core.config.losses``; ``AlgorithmSettings.loss_config`` in
@@ -46,7 +46,7 @@ from xirl_core.config.layers import deep_merge
 from xirl_core.config.losses import LossConfig
 from xirl_core.registry import Registry, spoken_list
 
-# Each preset is a layer over the model's defaults (which are the cpu preset's values):
+# Each preset is a layer over the model's defaults (which are the cpu-small preset's values):
 # a nested dict of the settings it changes, so ``--config`` and ``--set`` go on top.
 # The loss settings are the algorithm's own (``AlgorithmSettings.presets``).
 PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
@@ -62,10 +62,20 @@ PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
             "train": {"max_iters": 4000, "seed": 1, "eval_every": 500, "checkpoint_every": 500},
         },
         # Chosen by measurement on a 2-core CPU (docs/design/presets.md, "Why the cpu preset
-        # is what it is").
-        "cpu": {},
+        # is what it is"): the reference's encoder from random init at 112 px, short
+        # videos padded as the reference's loader does, the small CNN's training settings.
+        "cpu": {
+            "data": {"image_size": 112, "short_videos": "pad"},
+            "model": {"encoder": "resnet18"},
+        },
+        # The first cpu recipe, the model's defaults: a small CNN at 64 px, 10-25 minutes
+        # a pretraining here against ResNet-18's 45-90 (docs/design/presets.md).
+        "cpu-small": {},
     },
-    descriptions={"paper": "the reference's settings"},
+    descriptions={
+        "paper": "the reference's settings",
+        "cpu-small": "the first cpu recipe: a small CNN at 64 px",
+    },
 )
 
 # The encoders of ``xirl_core.models.encoders.ENCODERS`` (which implements exactly these).

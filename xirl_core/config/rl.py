@@ -133,22 +133,27 @@ class SACConfig(XirlConfig):
         return self
 
 
-# The presets, each a layer over the defaults. cpu: the defaults' SAC with the changes
-# measured in first light (docs/design/rl.md, "Settings"): updates are the bottleneck on
-# a CPU (about 100/s), so half an update per transition doubles the env steps per second
-# and still learns; 2000 random steps fill the buffer enough; 20 evaluation episodes keep
-# the curves' noise below the seeds'. paper: the reference's SAC and its 50 evaluation
-# episodes.
+# The presets, each a layer over the defaults (docs/design/rl.md, "Settings"). cpu: the
+# defaults' SAC at one update per env step, as the reference (it reached the reference's
+# env-reward curve, where half an update per step fell behind by 5-15 return); 2000
+# random steps fill the buffer enough; 20 evaluation episodes keep the curves' noise
+# below the seeds'. cpu-small: the first cpu recipe, half an update per step (about 100
+# updates/s on a CPU: twice the env steps per second, learning slower per step). paper:
+# the reference's SAC and its 50 evaluation episodes.
 RL_PRESETS: Registry[dict[str, Any]] = Registry(
     "preset",
     {
-        "cpu": {"updates_per_step": 0.5, "seed_steps": 2000, "eval_episodes": 20},
+        "cpu": {"updates_per_step": 1.0, "seed_steps": 2000, "eval_episodes": 20},
+        "cpu-small": {"updates_per_step": 0.5, "seed_steps": 2000, "eval_episodes": 20},
         "paper": {
             "sac": {"hidden_sizes": [1024, 1024], "batch_size": 1024, "lr": 1e-4},
             "eval_episodes": 50,
         },
     },
-    descriptions={"paper": "the paper's SAC"},
+    descriptions={
+        "paper": "the paper's SAC",
+        "cpu-small": "the first cpu recipe: half an update per env step",
+    },
 )
 
 
@@ -158,7 +163,7 @@ class RLConfig(XirlConfig):
     embodiment: EmbodimentName = Field(
         description=f"Embodiment that learns ({', '.join(EMBODIMENTS)})."
     )
-    preset: Literal["paper", "cpu"] | None = Field(
+    preset: Literal["paper", "cpu", "cpu-small"] | None = Field(
         None,
         description="The preset the settings came from "
         f"({spoken_list(RL_PRESETS.names())}), as recorded.",

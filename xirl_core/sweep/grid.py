@@ -6,7 +6,7 @@
       algorithms: [tcc, env]          # representation algorithms, or built-in rewards (env)
       embodiments: [longstick]        # the bodies RL trains (held out, in the cross setting)
       seeds: [0, 1, 2]                # RL seeds
-      presets: [cpu]                  # paper or cpu, for pretrain and train-rl
+      presets: [cpu]                  # paper, cpu or cpu-small, for pretrain and train-rl
       variants:                       # optional: named extra --set overrides per stage
         lr3e-4: {train-rl: [sac.lr=3e-4]}
     stages:                           # which stages run; each takes set: and resources:
@@ -169,7 +169,7 @@ class Axes(XirlConfig):
         min_length=1, description="Bodies RL trains (held out from pretraining when cross)."
     )
     seeds: list[Seed] = Field(default_factory=lambda: [0], min_length=1, description="RL seeds.")
-    presets: list[PresetName] = Field(min_length=1, description="paper or cpu.")
+    presets: list[PresetName] = Field(min_length=1, description="paper, cpu or cpu-small.")
     variants: dict[str, dict[StageName, list[str]]] = Field(
         default_factory=dict, description="Named extra --set overrides per stage."
     )
