@@ -1,10 +1,10 @@
-"""Does the cpu recipe train at every image size? TCC pretraining at each size, scored.
+"""Does the small-CNN recipe (cpu-small) train at every image size? TCC at each, scored.
 
 Usage: python benchmarks/pretrain_image_sizes.py --data data/xm96 [--holdout longstick]
        [--sizes 48,64,96,112,128] [--max-iters 1000] [--threads 1]
        [--out runs/bench/image-sizes] [--set key=value ...] [--report]
 
-For each size: ``xirl pretrain --preset cpu --holdout H --set data.image_size=S`` (plus
+For each size: ``xirl pretrain --preset cpu-small --holdout H --set data.image_size=S`` (plus
 the ``--set`` given, e.g. ``--set optim.weight_decay=1e-4 --set model.depth=4`` for the
 recipe before the small CNN's depth followed the image size), then one row: the depth
 it was built with, seconds per iteration (the trainer's mean ``train/s_per_iter``),
@@ -36,7 +36,7 @@ def run_config(args: argparse.Namespace, size: int) -> PretrainConfig:
         "data": {"root": str(args.data), "holdout": args.holdout, "image_size": size},
         "train": {"max_iters": args.max_iters, "num_threads": args.threads},
     }
-    return resolve_layers(PretrainConfig, pretrain_preset("cpu"), layer, sets=args.set)
+    return resolve_layers(PretrainConfig, pretrain_preset("cpu-small"), layer, sets=args.set)
 
 
 def row(run: Path, holdout: str) -> dict[str, Any] | None:

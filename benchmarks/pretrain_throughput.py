@@ -1,6 +1,6 @@
 """Seconds per pretraining iteration and frames/s, split into data and compute.
 
-Usage: python benchmarks/pretrain_throughput.py [--presets paper,cpu] [--iters 5]
+Usage: python benchmarks/pretrain_throughput.py [--presets paper,cpu,cpu-small] [--iters 5]
        [--algo tcc|tcn|lifs|goal-classifier] [--threads N]
        [--precision auto|fp32|bf16] [--channels-last on|off|both] [--set key=value ...]
 
@@ -94,7 +94,7 @@ def measure(config: PretrainConfig, iters: int, warmup: int = 2) -> tuple[float,
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--presets", default="paper,cpu")
+    parser.add_argument("--presets", default="paper,cpu,cpu-small")
     parser.add_argument("--algo", default="tcc", help="A pretraining algorithm (its presets).")
     parser.add_argument("--iters", type=int, default=5)
     parser.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
@@ -105,7 +105,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {args.threads} threads, {args.iters} timed iterations")
     print(
-        f"{'preset':<7} {'encoder':<10} {'px':>4} {'BxT':>6} {'precision':>9} {'ch-last':>7} "
+        f"{'preset':<9} {'encoder':<10} {'px':>4} {'BxT':>6} {'precision':>9} {'ch-last':>7} "
         f"{'s/iter':>7} {'load':>6} {'augment':>7} {'compute':>8} {'data %':>6} {'frames/s':>9}"
     )
     precisions = ["fp32", "bf16"] if args.precision == "both" else [args.precision]
@@ -130,7 +130,7 @@ def main() -> None:
                 frames = d.videos_per_batch * d.frames_per_video
                 shown = resolve_precision(config.train.precision, torch.device("cpu"))
                 print(
-                    f"{name:<7} {m.encoder:<10} {d.image_size:>4} "
+                    f"{name:<9} {m.encoder:<10} {d.image_size:>4} "
                     f"{d.videos_per_batch}x{d.frames_per_video:<4} {shown:>9} "
                     f"{'on' if config.train.channels_last else 'off':>7} {total:>7.3f} "
                     f"{load:>6.3f} {aug:>7.3f} {total - data:>8.3f} {100 * data / total:>5.1f}% "

@@ -1,13 +1,13 @@
 """Learned-reward inference: frames/s at batch sizes 1, 8, 64, and the preprocessing
 overhead over the bare encoder.
 
-Usage: python benchmarks/reward_throughput.py [--presets cpu,paper] [--threads N]
+Usage: python benchmarks/reward_throughput.py [--presets cpu,cpu-small,paper] [--threads N]
        [--batches 1,8,64] [--seconds 2]
 
 For each preset's encoder (random weights: speed does not depend on them) a
-``RewardModel`` is called on uint8 frames at the dataset's render size (cpu: 96 px, the
-``xirl collect --image-size 96`` datasets the cpu preset is measured on; paper: 384 px,
-``xirl collect``'s default), exactly as train-rl calls it. "encoder" times the forward
+``RewardModel`` is called on uint8 frames at the dataset's render size (cpu: 112 px and
+cpu-small: 96 px, the ``xirl collect --image-size`` datasets each is measured on; paper:
+384 px, ``xirl collect``'s default), exactly as train-rl calls it. "encoder" times the forward
 pass alone on frames already preprocessed; the overhead is the rest (resize,
 uint8 -> float, the distance to the goal) as a share of the whole call.
 """
@@ -29,7 +29,7 @@ from xirl_core.models.embedder import Embedder
 from xirl_core.preprocess import preprocess_frames
 from xirl_core.reward.model import GoalDistanceReward
 
-RENDER_SIZE = {"cpu": 96, "paper": 384}
+RENDER_SIZE = {"cpu": 112, "cpu-small": 96, "paper": 384}
 ROUNDS = 3
 
 
@@ -45,7 +45,7 @@ def rate(fn: Callable[[], object], frames: int, seconds: float) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--presets", default="cpu,paper")
+    parser.add_argument("--presets", default="cpu,cpu-small,paper")
     parser.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
     parser.add_argument("--batches", default="1,8,64")
     parser.add_argument("--seconds", type=float, default=1.0)
@@ -53,7 +53,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {args.threads} threads, CPU")
     print(
-        f"{'preset':<7} {'encoder':<10} {'render':>6} {'input':>5} {'batch':>5} "
+        f"{'preset':<9} {'encoder':<10} {'render':>6} {'input':>5} {'batch':>5} "
         f"{'reward frames/s':>15} {'encoder frames/s':>16} {'overhead':>8}"
     )
     rng = np.random.default_rng(0)
@@ -77,7 +77,7 @@ def main() -> None:
                     )
             overhead = 1.0 - full / bare
             print(
-                f"{name:<7} {config.model.encoder:<10} {render:>4}px {size:>3}px {batch:>5} "
+                f"{name:<9} {config.model.encoder:<10} {render:>4}px {size:>3}px {batch:>5} "
                 f"{full:>15.1f} {bare:>16.1f} {100 * overhead:>7.1f}%",
                 flush=True,
             )

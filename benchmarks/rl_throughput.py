@@ -1,24 +1,26 @@
 """SAC throughput: updates/s on a filled buffer, and env steps/s of the whole
-``train_sac`` loop, for the cpu and paper presets.
+``train_sac`` loop, for the cpu, cpu-small and paper presets.
 
 Usage: python benchmarks/rl_throughput.py [--seconds 5] [--loop-seconds 15]
        [--threads 1] [--skip-paper]
 
 Rows:
 - ``update``: SAC updates on a filled buffer (48-dim obs, 2-dim actions, the preset's
-  networks and batch; cpu 2 x 256 / 256, paper 2 x 1024 / 1024), in fp32 and in bf16
-  (``SACConfig.precision``), each the best of five windows of ``--seconds / 5``.
-- ``loop``: env steps/s of ``train_sac`` after its seed steps (mediumstick, 8 envs,
-  1 update per transition, the preset's SAC; no evaluation or checkpoint in the
-  measured span, which lasts ``--loop-seconds``): env step, render, reward, one
-  update per transition, all of it. Rewards: ``env`` (no render), and ``learned``
-  from a real encoder with random weights (its speed does not depend on them) and a
-  zero goal, built as ``load_reward`` builds it: the cpu pretraining preset's small CNN
-  at 64 px on 96 px renders (the ``xirl collect --image-size 96`` datasets), and for
-  the paper preset also its ResNet-18 at 112 px on 384 px renders (``xirl collect``'s
-  default). The row marked ``bf16 encoder`` runs that ResNet-18 under
-  ``FastEncoder(..., "bf16", channels_last=True)``, which ``load_reward`` does not
-  (yet) do: what the reward would cost if it did.
+  networks and batch; cpu and cpu-small 2 x 256 / 256, paper 2 x 1024 / 1024), in fp32
+  and in bf16 (``SACConfig.precision``), each the best of five windows of
+  ``--seconds / 5``.
+- ``loop``: env steps/s of ``train_sac`` after its seed steps (mediumstick, 8 envs, the
+  preset's SAC and updates per transition: 1 for cpu and paper, 0.5 for cpu-small; no
+  evaluation or checkpoint in the measured span, which lasts ``--loop-seconds``): env
+  step, render, reward, updates, all of it. Rewards: ``env`` (no render), and
+  ``learned`` from the preset's pretraining encoder with random weights (its speed does
+  not depend on them) and a zero goal, built as ``load_reward`` builds it: cpu's
+  ResNet-18 at 112 px on 112 px renders (the ``xirl collect --image-size 112`` datasets
+  of its experiments), cpu-small's small CNN at 64 px on 96 px renders, paper's
+  ResNet-18 at 112 px on 384 px renders (``xirl collect``'s default). The rows marked
+  ``bf16 encoder`` run the ResNet-18 under ``FastEncoder(..., "bf16",
+  channels_last=True)``, which ``load_reward`` does not do: what the reward would cost
+  if it did.
 
 Each rate is also given per second of this process's CPU time ("cpu"): on a shared
 machine the wall-clock rate falls when other processes take the cores, the CPU-time
@@ -49,7 +51,7 @@ from xirl_core.rl import ReplayBuffer, make_agent, resolve_device, train_sac
 
 OBS_DIM, ACTION_DIM = 48, 2  # mediumstick: 3 stacked 16-dim states
 EMBODIMENT = "mediumstick"
-RENDER_SIZE = {"cpu": 96, "paper": 384}  # as benchmarks/reward_throughput.py
+RENDER_SIZE = {"cpu": 112, "cpu-small": 96, "paper": 384}  # the datasets' frame sizes
 WARMUP_STEPS = 32  # env steps after the seed steps left out of the loop's rate
 
 
@@ -150,7 +152,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
-    presets = ["cpu"] if args.skip_paper else ["cpu", "paper"]
+    presets = ["cpu", "cpu-small"] + ([] if args.skip_paper else ["paper"])
     load = os.getloadavg()[0]
     print(
         f"torch {torch.__version__}, {torch.get_num_threads()} thread(s), CPU "
@@ -158,37 +160,38 @@ def main() -> None:
         f"{os.cpu_count()} cores, load average {load:.1f} at start"
     )
     columns = (
-        f"{'row':<6} {'preset':<6} {'precision':<9} {'reward':<31} {'per s':>8} {'per cpu s':>9}"
+        f"{'row':<6} {'preset':<9} {'precision':<9} {'reward':<38} {'per s':>8} {'per cpu s':>9}"
     )
     print(columns)
     print("-" * len(columns))
 
     def show(row: str, case: tuple[str, str, str], rate: tuple[float, float], unit: str) -> None:
         preset, precision, reward = case
-        line = f"{row:<6} {preset:<6} {precision:<9} {reward:<31} {rate[0]:>8.1f} {rate[1]:>9.1f}"
+        line = f"{row:<6} {preset:<9} {precision:<9} {reward:<38} {rate[0]:>8.1f} {rate[1]:>9.1f}"
         print(f"{line}  {unit}", flush=True)
 
-    for preset in presets:
+    for preset in (p for p in presets if p != "cpu-small"):  # cpu's networks
         for precision in ("fp32", "bf16"):
             sac = rl_preset(preset, EMBODIMENT).sac.model_copy(update={"precision": precision})
             rate = update_rate(sac, args.seconds)
             show("update", (preset, precision, "-"), rate, "updates")
     for preset in presets:
+        encoder = "small_cnn 64px" if preset == "cpu-small" else "resnet18 112px"
+        renders = f"{RENDER_SIZE[preset]}px renders"
         cases = [
             LoopCase(preset, "fp32", "env"),
             LoopCase(preset, "bf16", "env"),
-            LoopCase(preset, "bf16", "learned small_cnn 64px", reward_model("cpu")),
+            LoopCase(preset, "bf16", f"learned {encoder}, {renders}", reward_model(preset)),
         ]
-        if preset == "paper":
-            cases += [
-                LoopCase(preset, "bf16", "learned resnet18 112px", reward_model("paper")),
+        if preset != "cpu-small":
+            cases.append(
                 LoopCase(
                     preset,
                     "bf16",
-                    "learned resnet18, bf16 encoder",
-                    reward_model("paper", bf16_encoder=True),
-                ),
-            ]
+                    f"learned {encoder}, bf16 encoder",
+                    reward_model(preset, bf16_encoder=True),
+                )
+            )
         for case in cases:
             rate = loop_rate(case, args.loop_seconds, args.threads)
             show("loop", (case.preset, case.precision, case.reward), rate, "env steps")

@@ -2,7 +2,8 @@
 # Sets up .venv (scripts/setup.sh), then runs the pipeline's main job on built-in
 # defaults, small enough for a 2-core CPU: a demonstration dataset of all four
 # embodiments and its heat-map figure, then a short TCC pretraining that holds out
-# mediumstick (the cpu preset, cut to 600 iterations), its goal embedding, its
+# mediumstick (the small CNN of the cpu-small preset, cut to 600 iterations: minutes,
+# where the cpu preset's ResNet-18 takes about 12), its goal embedding, its
 # alignment scores (alignment.json, a table: no figure) and the reward plot of one
 # held-out demo, and a short SAC run of the held-out body on that reward with its
 # learning curve. Re-running resumes and skips finished work.
@@ -13,9 +14,10 @@ OUT="${XIRL_QUICKSTART_DIR:-data/quickstart}"
 .venv/bin/xirl collect --num-demos 40 --workers 2 --out "$OUT"
 .venv/bin/xirl visualize dataset "$OUT" -o "$OUT/heatmap.png"
 RUN="${XIRL_QUICKSTART_RUN:-runs/quickstart/tcc-holdout-mediumstick}"
-if [ -f "$RUN/config.yaml" ]; then RESUME=(--resume); else RESUME=(); fi
+# a run resumes with its own settings (--preset cannot change them)
+if [ -f "$RUN/config.yaml" ]; then START=(--resume); else START=(--preset cpu-small); fi
 .venv/bin/xirl pretrain --data "$OUT" --holdout mediumstick --max-iters 600 \
-    --out "$RUN" "${RESUME[@]}"
+    --out "$RUN" "${START[@]}"
 .venv/bin/xirl embed-goal "$RUN"
 .venv/bin/xirl eval-alignment "$RUN" --max-videos 4 --rollouts 5 --json "$RUN/alignment.json"
 DEMOS=("$OUT/valid/mediumstick/"*)  # held-out demos; plot the first one's reward

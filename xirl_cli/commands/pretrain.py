@@ -36,10 +36,11 @@ from xirl_core.run_names import pretrain_run_name
 
 def preset_iterations() -> str:
     """The default of --max-iters, each preset's (the algorithms' own are in the docs)."""
-    cpu = TrainConfig.model_fields["max_iters"].default
+    cpu = TrainConfig.model_fields["max_iters"].default  # both cpu presets keep it
     paper = PRETRAIN_PRESETS["paper"]["train"]["max_iters"]
     return (
-        f"the preset's: cpu {cpu}, paper {paper}; some algorithms differ, docs/design/baselines.md"
+        f"the preset's: cpu and cpu-small {cpu}, paper {paper}; some algorithms differ, "
+        "docs/design/baselines.md"
     )
 
 

@@ -74,6 +74,7 @@ PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
     },
     descriptions={
         "paper": "the reference's settings",
+        "cpu": "ResNet-18 from random init at 112 px",
         "cpu-small": "the first cpu recipe: a small CNN at 64 px",
     },
 )
