@@ -68,8 +68,8 @@ PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
             "data": {"image_size": 112, "short_videos": "pad"},
             "model": {"encoder": "resnet18"},
         },
-        # The first cpu recipe, the model's defaults: a small CNN at 64 px, 10-25 minutes
-        # a pretraining here against ResNet-18's 45-90 (docs/design/presets.md).
+        # The first cpu recipe, the model's defaults: a small CNN at 64 px, 5-25 minutes
+        # a pretraining here against ResNet-18's 60-90 (docs/design/presets.md).
         "cpu-small": {},
     },
     descriptions={
