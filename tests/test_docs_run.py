@@ -30,7 +30,13 @@ from pathlib import Path
 import pytest
 
 from xirl_core.config.collect import CollectConfig
-from xirl_core.config.pretrain import TrainConfig
+from xirl_core.config.layers import resolve_layers
+from xirl_core.config.pretrain import (
+    PretrainConfig,
+    PretrainDataConfig,
+    TrainConfig,
+    pretrain_preset,
+)
 from xirl_core.config.rl import RLConfig
 from xirl_core.config.smoke import SMOKE_VARIABLE, capped
 
@@ -196,6 +202,11 @@ def test_smoke_sizes_change_nothing_unless_asked(monkeypatch):
     assert CollectConfig().num_demos == 10
     assert CollectConfig(num_demos=3).num_demos == 3
     assert TrainConfig().max_iters == 80
+    # nested settings too, defaults and given ones: the cpu preset's 32 frames a video
+    data = resolve_layers(PretrainConfig, pretrain_preset("cpu")).data
+    assert (
+        data.frames_per_video == 16 and PretrainDataConfig(frames_per_video=8).frames_per_video == 8
+    )
     config = RLConfig(embodiment="gripper", steps=100_000, seed_steps=5000, eval_episodes=50)
     assert (config.steps, config.seed_steps, config.eval_episodes) == (1200, 200, 2)
     assert capped("rollouts", 20) == 4

@@ -14,10 +14,12 @@ from collections.abc import Mapping
 SMOKE_VARIABLE = "XIRL_DOCS_SMOKE"
 
 # The largest value each size takes in a smoke run: the guide's own tiny commands fit
-# under them unchanged (10 demos, 80 iterations, 1200 RL steps), the README's shrink.
+# under them unchanged (10 demos, 80 iterations, 16 frames a video, 1200 RL steps), the
+# README's shrink (its pretraining is the cpu preset's ResNet-18 at 112 px).
 SMOKE_CAPS: Mapping[str, int] = {
     "num_demos": 10,
     "max_iters": 80,
+    "frames_per_video": 16,
     "steps": 1200,
     "seed_steps": 200,
     "eval_every": 400,
