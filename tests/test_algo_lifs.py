@@ -235,9 +235,12 @@ def test_a_run_folder_written_before_the_unet_resumes_with_its_pooled_decoder(
     ``--resume`` does (its config.yaml as the base layer) and ends as an uninterrupted
     pooled run; the presets' unet is refused in that folder."""
     pooled = {"loss": {"decoder": "pooled"}}
-    whole = pretrain(algo_config(tiny_dataset, "lifs", pooled), tmp_path / "whole")
+    # the preset of that code's time (cut short videos, the small CNN)
+    then = {"preset": "cpu-small"}
+    whole = pretrain(algo_config(tiny_dataset, "lifs", pooled, **then), tmp_path / "whole")
     old = pretrain(
-        algo_config(tiny_dataset, "lifs", pooled, {"train": {"max_iters": 3}}), tmp_path / "old"
+        algo_config(tiny_dataset, "lifs", pooled, {"train": {"max_iters": 3}}, **then),
+        tmp_path / "old",
     )
     path = old / rf.CONFIG_FILE
     saved = yaml.safe_load(path.read_text())
@@ -258,7 +261,7 @@ def test_a_run_folder_written_before_the_unet_resumes_with_its_pooled_decoder(
     assert isinstance(algo.modules["decoder"], FeatureDecoder) and not algo.feature_maps
 
     with pytest.raises(RunError, match="loss.decoder: \\(unset\\) -> 'unet'"):
-        pretrain(algo_config(tiny_dataset, "lifs"), old)
+        pretrain(algo_config(tiny_dataset, "lifs", **then), old)
     resumed = resolve_layers(PretrainConfig, saved, {"train": {"max_iters": 6}})
     pretrain(resumed, old)
     a, b = encoder_runs.load_checkpoint(whole), encoder_runs.load_checkpoint(old)

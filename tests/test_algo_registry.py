@@ -46,12 +46,14 @@ TINY = {
 }
 
 
-def algo_config(root: Path, algo: str, *layers: dict, sets: tuple[str, ...] = ()) -> PretrainConfig:
-    """The algorithm's cpu preset with the tiny settings and ``root`` on top."""
+def algo_config(
+    root: Path, algo: str, *layers: dict, sets: tuple[str, ...] = (), preset: str = "cpu"
+) -> PretrainConfig:
+    """The algorithm's ``preset`` with the tiny settings and ``root`` on top."""
     tiny = {**TINY, "data": {**TINY["data"], "root": str(root)}}
     if not ALGORITHMS[algo].trains:  # the ResNet-18 of ImageNet, untrained
         tiny = {"data": tiny["data"], "train": {**TINY["train"], "max_iters": 0}}
-    return resolve_layers(PretrainConfig, pretrain_preset("cpu", algo), tiny, *layers, sets=sets)
+    return resolve_layers(PretrainConfig, pretrain_preset(preset, algo), tiny, *layers, sets=sets)
 
 
 def trained_run(root: Path, algo: str, out: Path, *layers: dict) -> Path:

@@ -55,7 +55,7 @@ def test_one_device_option_everywhere():
 
 
 def test_the_presets_defaults_are_shown_as_the_presets_give_them():
-    for name in ("cpu", "paper"):
+    for name in ("cpu", "cpu-small", "paper"):
         iters = PretrainConfig.model_validate(pretrain_preset(name, "tcc")).train.max_iters
         assert f"{name} {iters}" in preset_iterations()
         rl = {emb: RLConfig.model_validate(rl_preset_layer(name, emb)) for emb in PAPER_STEPS}

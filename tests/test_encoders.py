@@ -69,10 +69,10 @@ def test_auto_depth_pools_a_map_of_at_most_4_px(encoder, size, depth):
     assert fixed.model.depth == 3
 
 
-def test_the_cpu_encoders_initial_spread_does_not_shrink_with_the_image_size():
-    """What keeps TCC off its trivial loss at the start: frames of a video embed about as
-    far apart at 96-128 px as at 64 (at a fixed depth of 4 they fall 2-3x, the larger
-    map averaging the moving square away)."""
+def test_the_small_cnns_initial_spread_does_not_shrink_with_the_image_size():
+    """What keeps TCC off its trivial loss at the start: the small CNN (cpu-small's) embeds
+    the frames of a video about as far apart at 96-128 px as at 64 (at a fixed depth of 4
+    they fall 2-3x, the larger map averaging the moving square away)."""
     from conftest import moving_square
 
     from xirl_core.config.layers import resolve_layers
@@ -82,7 +82,7 @@ def test_the_cpu_encoders_initial_spread_does_not_shrink_with_the_image_size():
 
     def spread(size: int) -> float:
         config = resolve_layers(
-            PretrainConfig, pretrain_preset("cpu"), {"data": {"image_size": size}}
+            PretrainConfig, pretrain_preset("cpu-small"), {"data": {"image_size": size}}
         )
         torch.manual_seed(0)
         net = build_encoder(config.model).train()

@@ -36,12 +36,12 @@ from xirl_core.run_names import pretrain_run_name
 
 def preset_iterations() -> str:
     """The default of --max-iters, each preset's (the algorithms' own are in the docs)."""
-    cpu = TrainConfig.model_fields["max_iters"].default  # both cpu presets keep it
-    paper = PRETRAIN_PRESETS["paper"]["train"]["max_iters"]
-    return (
-        f"the preset's: cpu and cpu-small {cpu}, paper {paper}; some algorithms differ, "
-        "docs/design/baselines.md"
+    default = TrainConfig.model_fields["max_iters"].default
+    each = ", ".join(
+        f"{name} {PRETRAIN_PRESETS[name].get('train', {}).get('max_iters', default)}"
+        for name in PRETRAIN_PRESETS.names()
     )
+    return f"the preset's: {each}; some algorithms differ, docs/design/baselines.md"
 
 
 def default_out(config: PretrainConfig) -> Path:
