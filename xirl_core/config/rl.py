@@ -140,11 +140,12 @@ class SACConfig(XirlConfig):
 # below the seeds'. cpu-small: the first cpu recipe, half an update per step (about 100
 # updates/s on a CPU: twice the env steps per second, learning slower per step). paper:
 # the reference's SAC and its 50 evaluation episodes.
+_CPU_RUN = {"seed_steps": 2000, "eval_episodes": 20}  # both cpu presets
 RL_PRESETS: Registry[dict[str, Any]] = Registry(
     "preset",
     {
-        "cpu": {"updates_per_step": 1.0, "seed_steps": 2000, "eval_episodes": 20},
-        "cpu-small": {"updates_per_step": 0.5, "seed_steps": 2000, "eval_episodes": 20},
+        "cpu": {**_CPU_RUN, "updates_per_step": 1.0},
+        "cpu-small": {**_CPU_RUN, "updates_per_step": 0.5},
         "paper": {
             "sac": {"hidden_sizes": [1024, 1024], "batch_size": 1024, "lr": 1e-4},
             "eval_episodes": 50,
