@@ -69,7 +69,7 @@ PRETRAIN_PRESETS: Registry[dict[str, Any]] = Registry(
             "model": {"encoder": "resnet18"},
         },
         # The first cpu recipe, the model's defaults: a small CNN at 64 px, 5-25 minutes
-        # a pretraining here against ResNet-18's 60-90 (docs/design/presets.md).
+        # a pretraining here against ResNet-18's 50-90 (docs/design/presets.md).
         "cpu-small": {},
     },
     descriptions={
