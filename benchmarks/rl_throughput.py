@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from reward_throughput import RENDER_SIZE  # the datasets' frame sizes, one table
 
 from xirl_core.config.layers import resolve_layers
 from xirl_core.config.pretrain import PretrainConfig, pretrain_preset
@@ -51,7 +52,6 @@ from xirl_core.rl import ReplayBuffer, make_agent, resolve_device, train_sac
 
 OBS_DIM, ACTION_DIM = 48, 2  # mediumstick: 3 stacked 16-dim states
 EMBODIMENT = "mediumstick"
-RENDER_SIZE = {"cpu": 112, "cpu-small": 96, "paper": 384}  # the datasets' frame sizes
 WARMUP_STEPS = 32  # env steps after the seed steps left out of the loop's rate
 
 
@@ -95,9 +95,14 @@ class _Enough(Exception):
     """Raised from on_log to end a train_sac run once the measured span is long enough."""
 
 
+def encoder_config(preset: str) -> PretrainConfig:
+    """The pretraining preset's config, whose encoder the learned reward runs."""
+    return resolve_layers(PretrainConfig, pretrain_preset(preset))
+
+
 def reward_model(preset: str, bf16_encoder: bool = False) -> GoalDistanceReward:
     """The pretraining preset's encoder (random weights), a zero goal, as load_reward."""
-    config = resolve_layers(PretrainConfig, pretrain_preset(preset))
+    config = encoder_config(preset)
     encoder = build_encoder(config.model)
     if bf16_encoder:
         encoder = FastEncoder(encoder, "bf16", channels_last=True)
@@ -176,14 +181,16 @@ def main() -> None:
             rate = update_rate(sac, args.seconds)
             show("update", (preset, precision, "-"), rate, "updates")
     for preset in presets:
-        encoder = "small_cnn 64px" if preset == "cpu-small" else "resnet18 112px"
+        config = encoder_config(preset)
+        model, data = config.model, config.data
+        encoder = f"{model.encoder} {data.image_size}px"
         renders = f"{RENDER_SIZE[preset]}px renders"
         cases = [
             LoopCase(preset, "fp32", "env"),
             LoopCase(preset, "bf16", "env"),
             LoopCase(preset, "bf16", f"learned {encoder}, {renders}", reward_model(preset)),
         ]
-        if preset != "cpu-small":
+        if model.encoder == "resnet18":  # the reward's cost there; the small CNN's is small
             cases.append(
                 LoopCase(
                     preset,

@@ -43,10 +43,10 @@ from xirl_core.config.algorithms import ALGORITHM_SETTINGS
 from xirl_core.config.base import XirlConfig
 from xirl_core.config.fields import DISTANCE_NAMES, EmbodimentName, Seed, Split
 from xirl_core.config.layers import read_yaml_layer
-from xirl_core.config.pretrain import PresetName
+from xirl_core.config.pretrain import PRETRAIN_PRESETS, PresetName
 from xirl_core.config.rl import BUILT_IN_REWARDS
 from xirl_core.errors import XirlError
-from xirl_core.registry import UnknownNameError, unknown_name_message
+from xirl_core.registry import UnknownNameError, spoken_list, unknown_name_message
 
 # The pipeline, in order; a stage needs the one named beside it (NEEDS).
 STAGE_NAMES: tuple[str, ...] = ("collect", "pretrain", "embed-goal", "eval-alignment", "train-rl")
@@ -169,7 +169,9 @@ class Axes(XirlConfig):
         min_length=1, description="Bodies RL trains (held out from pretraining when cross)."
     )
     seeds: list[Seed] = Field(default_factory=lambda: [0], min_length=1, description="RL seeds.")
-    presets: list[PresetName] = Field(min_length=1, description="paper, cpu or cpu-small.")
+    presets: list[PresetName] = Field(
+        min_length=1, description=f"{spoken_list(PRETRAIN_PRESETS.names())}."
+    )
     variants: dict[str, dict[StageName, list[str]]] = Field(
         default_factory=dict, description="Named extra --set overrides per stage."
     )
